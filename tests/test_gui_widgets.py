@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QPointF
+from PySide6.QtCore import QPointF, Qt
+from PySide6.QtGui import QColor
 
 from eyes_of_gui.app.controls import ControlPanel
 from eyes_of_gui.app.frame_view import FrameView
@@ -338,6 +339,45 @@ def test_cached_axes_are_redrawn_when_the_range_changes(qtbot):
     before = axis_image()
     plots.dy_plot.setYRange(-40.0, 40.0, padding=0)
     qtbot.waitUntil(lambda: axis_image() != before, timeout=2000)
+
+
+def test_cached_title_and_legend_follow_a_theme_change(qtbot):
+    plots = LivePlots()
+    qtbot.addWidget(plots)
+    _plots_at(qtbot, plots, 914)
+    title = plots.dx_plot.titleLabel
+    _sample, label = plots.dx_plot.legend.items[0]
+
+    def image_of(item):
+        return plots.dx_widget.grab(item.mapRectToScene(item.boundingRect()).toRect()).toImage()
+
+    title_before, legend_before = image_of(title), image_of(label)
+    plots.set_background(QColor(255, 255, 255), QColor(0, 0, 0))
+    qtbot.waitUntil(lambda: image_of(title) != title_before, timeout=2000)
+    plots.dx_plot.legend.setLabelTextColor(QColor(255, 0, 0))
+    label.setText(label.text, color=QColor(255, 0, 0))
+    qtbot.waitUntil(lambda: image_of(label) != legend_before, timeout=2000)
+
+
+def test_a_curve_breaks_at_invalid_samples_and_hides_from_its_legend_entry(qtbot):
+    plots = LivePlots()
+    qtbot.addWidget(plots)
+    reports = [_report(t_us=i * 200_000, left_dx_q=256) for i in range(6)]
+    reports[3] = _report(t_us=600_000, valid=FlowValid.REFERENCE_SET)
+    plots.add_flows(reports)
+    plots.refresh(force=True)
+    curve = plots.curves["left_dx"]
+    path = curve.path()
+    elements = [path.elementAt(i) for i in range(path.elementCount())]
+    xs = [round(e.x, 6) for e in elements]
+    assert -0.4 not in xs, "the invalid sample is left out"
+    resumes = [e for e in elements if round(e.x, 6) == -0.2]
+    assert resumes and resumes[0].isMoveTo(), "and the line breaks there"
+    sample, _label = plots.dx_plot.legend.items[0]
+    assert sample.item is curve
+    qtbot.mouseClick(plots.dx_widget.viewport(), Qt.MouseButton.LeftButton,
+                     pos=plots.dx_widget.mapFromScene(sample.sceneBoundingRect().center()))
+    qtbot.waitUntil(lambda: not curve.isVisible(), timeout=2000)
 
 
 def test_range_keeper_refits_when_data_nears_an_edge():

@@ -33,6 +33,7 @@ from PySide6.QtWidgets import (
 )
 
 from eyes_of_gui.app.live_view import for_live_data
+from eyes_of_gui.app.plot_items import HeadMarker, PathCurve
 from eyes_of_gui.app.ring_buffer import RingBuffer
 from eyes_of_gui.protocol.messages import Attitude, FlowReport, FlowValid
 
@@ -220,7 +221,7 @@ class LivePlots(QWidget):
             "trajectory_x": RangeKeeper(0.25), "trajectory_y": RangeKeeper(0.25),
         }
 
-        self.curves: dict[str, pg.PlotCurveItem] = {}
+        self.curves: dict[str, PathCurve] = {}
         for plot, axis in ((self.dx_plot, "dx"), (self.dy_plot, "dy")):
             plot.addLegend(offset=(5, 5), labelTextSize="8pt")
             for side in ("left", "right", "fused"):
@@ -229,12 +230,10 @@ class LivePlots(QWidget):
         for name in ("pitch", "roll", "yaw"):
             self.curves[name] = self._curve(self.attitude_plot, name, name)
         self.curves["trajectory"] = self._curve(self.trajectory_plot, "fused", None)
-        self.trajectory_head = pg.ScatterPlotItem(
-            size=8, brush=pg.mkBrush(*SERIES_COLOURS["fused"])
-        )
+        self.trajectory_head = HeadMarker(SERIES_COLOURS["fused"])
         self.trajectory_plot.addItem(self.trajectory_head)
         for plot in (self.dx_plot, self.dy_plot, self.attitude_plot, self.trajectory_plot):
-            _cache_axes(plot)
+            _cache_static_parts(plot)
 
         self.grid = QGridLayout()
         self.grid.setSpacing(2)
@@ -303,13 +302,14 @@ class LivePlots(QWidget):
         plot.setMouseEnabled(x=False, y=True)
         return widget
 
-    def _curve(self, plot: pg.PlotItem, colour: str, name: str | None) -> pg.PlotCurveItem:
-        # A bare curve item: PlotDataItem's setData (symbols, downsampling, clipping) costs
-        # more Python than drawing, and the data is already decimated to the plot's width.
-        # One-pixel pens: wider ones are several times slower in Qt's raster engine.
-        curve = pg.PlotCurveItem(pen=pg.mkPen(SERIES_COLOURS[colour], width=1), name=name,
-                                 connect="finite")
+    def _curve(self, plot: pg.PlotItem, colour: str, name: str | None) -> PathCurve:
+        # A path drawn by Qt alone (plot_items.py); the data is already decimated to the
+        # plot's width. One-pixel pens: wider ones are several times slower in Qt's raster
+        # engine.
+        curve = PathCurve(SERIES_COLOURS[colour], name)
         plot.addItem(curve)
+        if name is not None and plot.legend is not None:
+            plot.legend.addItem(curve, name)
         return curve
 
     @property
@@ -454,13 +454,21 @@ class LivePlots(QWidget):
         self._flow_dirty = self._attitude_dirty = True
 
 
-def _cache_axes(plot: pg.PlotItem) -> None:
-    """Draw the axes (with their grid lines) from a pixmap kept between repaints.
+def _cache_static_parts(plot: pg.PlotItem) -> None:
+    """Draw the axes (with their grid lines), the title and the legend from pixmaps kept
+    between repaints.
 
-    They change only when a range, a label or the size changes (each invalidates the cache),
-    yet every new sample repaints the plot: with the axes cached a repaint costs about 30 %
-    less. (The legend and title gain nothing: their cache is redrawn on each repaint.)
+    They change only when a range, a label, a colour or the size changes (each invalidates its
+    cache), yet every new sample repaints the plot: with the axes cached a repaint costs about
+    30 % less, with title and legend too another 10 %. The text is cached on pyqtgraph's inner
+    text items: a cache on their ``LabelItem`` wrappers holds nothing, the text being drawn by
+    the child item.
     """
     cache = QGraphicsItem.CacheMode.DeviceCoordinateCache
     for name in ("left", "bottom", "top", "right"):
         plot.getAxis(name).setCacheMode(cache)
+    plot.titleLabel.item.setCacheMode(cache)
+    if plot.legend is not None:
+        for sample, label in plot.legend.items:
+            sample.setCacheMode(cache)
+            label.item.setCacheMode(cache)
