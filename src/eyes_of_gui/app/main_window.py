@@ -175,6 +175,9 @@ class MainWindow(QMainWindow):
     def _dock(self, name: str, title: str, widget: QWidget, area: Qt.DockWidgetArea) -> QDockWidget:
         dock = QDockWidget(title, self)
         dock.setObjectName(name)
+        # Opaque contents: a label that changes repaints its box, not the dock under it too
+        # (QDockWidget repaints its whole title bar, icons loaded anew, for any child region).
+        widget.setAutoFillBackground(True)
         dock.setWidget(widget)
         dock.setFeatures(
             QDockWidget.DockWidgetFeature.DockWidgetMovable
