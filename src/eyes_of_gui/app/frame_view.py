@@ -14,8 +14,15 @@ import math
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import QPointF, QRectF
-from PySide6.QtGui import QColor, QFont, QFontDatabase, QPen
-from PySide6.QtWidgets import QGraphicsLineItem, QLabel, QVBoxLayout, QWidget
+from PySide6.QtGui import QColor, QFont, QFontDatabase, QPen, QTransform
+from PySide6.QtWidgets import (
+    QGraphicsItem,
+    QGraphicsLineItem,
+    QGraphicsSimpleTextItem,
+    QLabel,
+    QVBoxLayout,
+    QWidget,
+)
 
 from eyes_of_gui.app.arrow_item import VectorArrow
 from eyes_of_gui.app.live_view import for_live_data
@@ -84,8 +91,13 @@ class FrameView(QWidget):
         self.scale_bar.setPen(scale_pen)
         self.scale_bar.setZValue(15)
         self.view_box.addItem(self.scale_bar)
-        self.scale_text = pg.TextItem("1 px", color=(255, 255, 255), anchor=(0.0, 1.0))
+        # Qt's own text item (pyqtgraph's TextItem recomputes its transform in Python on
+        # every repaint, and each new frame repaints the view).
+        self.scale_text = QGraphicsSimpleTextItem("1 px")
+        self.scale_text.setBrush(QColor(255, 255, 255))
+        self.scale_text.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
         self.scale_text.setZValue(15)
+        self.scale_text.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         self.view_box.addItem(self.scale_text)
 
         self.hover_label = QLabel("hover a pixel")
@@ -218,6 +230,9 @@ class FrameView(QWidget):
         self.scale_text.setPos(1.0, y - 0.2)
         label = "1 px" if length == self._gain else f"{length / self._gain:.2g} px"
         self.scale_text.setText(f"{label} flow")
+        # Anchored at its bottom left corner, in screen pixels.
+        height = self.scale_text.boundingRect().height()
+        self.scale_text.setTransform(QTransform.fromTranslate(0.0, -height))
 
     def _redraw_overlays(self) -> None:
         centre = self._centre()
