@@ -67,6 +67,10 @@ RELAYOUT_HYSTERESIS_PX = 24
 """Back to one row only this much past the width it needs, so tick labels that change width
 with the data don't flip the layout to and fro."""
 EDGE_MARGIN = 0.05
+HEADROOM = 0.75
+"""A refitted range is this many times the data's span on each side of its centre: the data
+fills two thirds of it, so a value that drifts (the yaw while tracking) refits the axes about
+once every few seconds instead of about once a second with 0.6 (each refit redraws the axes)."""
 """Data closer than this fraction of the range to an edge refits the range (the trajectory's
 current point must not sit on the border)."""
 
@@ -123,7 +127,7 @@ class RangeKeeper:
             margin = EDGE_MARGIN * (r_hi - r_lo)
             if r_lo + margin <= lo and hi <= r_hi - margin and span * 3.0 >= r_hi - r_lo:
                 return None
-        centre, half = (lo + hi) / 2.0, span * 0.6
+        centre, half = (lo + hi) / 2.0, span * HEADROOM
         self.range = (centre - half, centre + half)
         return self.range
 
