@@ -50,7 +50,7 @@ logger = logging.getLogger(__name__)
 DEFAULT_DISPLAY_RATE_HZ = 60.0
 """Most ticks per second; also the fastest rate frames are drawn."""
 ECONOMY_READOUT_PERIOD_S = 0.5
-"""View > Economy redraw: numbers and plots twice a second (about a third less CPU at the
+"""View > Economy redraw: numbers and plots twice a second (about a fifth less CPU at the
 paper's rate; frames and arrows as they come)."""
 READOUT_PERIOD_S = 0.1
 """Numbers and plots are redrawn 10 times a second (frames and arrows as they come): faster
