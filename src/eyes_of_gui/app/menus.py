@@ -142,7 +142,7 @@ def build_menus(window: MainWindow) -> WindowActions:
     view.addAction(pause)
     economy = _action(window, "economyRedrawAction", "&Economy redraw", window.set_economy_redraw,
                       tip="Redraw numbers and plots twice a second instead of ten times: about "
-                          "a third less CPU; frames and arrows still change as they come",
+                          "a fifth less CPU; frames and arrows still change as they come",
                       checkable=True)
     view.addAction(economy)
     view.addSeparator()

@@ -3,9 +3,9 @@
 pyqtgraph's ``PlotCurveItem`` and ``ScatterPlotItem`` run Python on every repaint: their
 ``boundingRect`` rescans the data and maps pixel vectors, their ``paint`` checks a dozen
 options, and Qt asks for the bounding rect several times per repaint. At the paper's rate that
-was a fifth of the plots' cost. These items hand Qt a ready ``QPainterPath`` or a marker, so a
-repaint never enters Python; they keep the small part of pyqtgraph's interface the app and the
-legend use (``setData``, ``getData``, ``name``, ``opts``).
+was more than half of a plot update (2.9 -> 1.2 ms in isolation). These items hand Qt a ready
+``QPainterPath`` or a marker, so a repaint never enters Python; they keep the small part of
+pyqtgraph's interface the app and the legend use (``setData``, ``getData``, ``name``, ``opts``).
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ HEAD_SIZE_PX = 8.0
 class PathCurve(QGraphicsPathItem):
     """A polyline through (x, y) with a gap at every NaN, one screen pixel wide."""
 
-    def __init__(self, colour: QColor | tuple[int, int, int], name: str | None = None) -> None:
+    def __init__(self, colour: tuple[int, int, int], name: str | None = None) -> None:
         super().__init__()
         # Width 0 is Qt's one-pixel cosmetic pen: the bounding rect is then the path's control
         # points, where any other width strokes the whole path to find it.
-        pen = QPen(QColor(*colour) if isinstance(colour, tuple) else QColor(colour))
+        pen = QPen(QColor(*colour))
         pen.setWidth(0)
         pen.setCosmetic(True)
         self.setPen(pen)

@@ -67,12 +67,12 @@ RELAYOUT_HYSTERESIS_PX = 24
 """Back to one row only this much past the width it needs, so tick labels that change width
 with the data don't flip the layout to and fro."""
 EDGE_MARGIN = 0.05
-HEADROOM = 0.75
-"""A refitted range is this many times the data's span on each side of its centre: the data
-fills two thirds of it, so a value that drifts (the yaw while tracking) refits the axes about
-once every few seconds instead of about once a second with 0.6 (each refit redraws the axes)."""
 """Data closer than this fraction of the range to an edge refits the range (the trajectory's
 current point must not sit on the border)."""
+HEADROOM = 0.75
+"""A refitted range is this many times the data's span on each side of its centre: the data
+fills two thirds of it, so a value that drifts (the yaw while tracking the walker) refits the
+axes 0.6 times a second instead of 1.4 with 0.6 (each refit redraws the axes)."""
 
 MAX_POINTS = 800
 """Points per curve handed to pyqtgraph: about two per horizontal screen pixel of a plot."""
