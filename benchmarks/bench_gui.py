@@ -18,7 +18,8 @@ process so that the device's own work is not charged to the app:
    over the run (target: none), and the delay from a frame's last byte arriving to the frame view
    painting it (target under 20 ms).
 
-A first, short run measures the link's reader alone, with and without gathering small reads
+A first, short run measures the link's reader alone: not gathering small reads, gathering
+them ``GATHER_S``, and gathering longer after routine telemetry (``QUIET_GATHER_S``)
 (``--link-s``). A run of 0 seconds is skipped. ``--profile FILE`` writes a cProfile of the GUI
 thread over the paper-rate run (read it with ``python -m pstats FILE``). ``--feeder`` runs the
 feeder itself (used by the benchmark, not by hand).
@@ -174,8 +175,9 @@ emulator's UART model (measured: reads of 1-20 bytes, median 4)."""
 LINK_BAUD = 115_200
 
 
-def bench_link_reader(seconds: float, gather_s: float) -> dict:
-    """The reader thread on a pty fed 100 ATTITUDE/s in UART-paced pieces, ``GATHER_S`` set.
+def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
+    """The reader thread on a pty fed 100 ATTITUDE/s in UART-paced pieces, with ``GATHER_S``
+    and ``QUIET_GATHER_S`` set to ``gather_s`` and ``quiet_s``.
 
     Returns the delay from writing a message's last piece to ``on_message`` (median, p99,
     worst, ms) and the reader thread's CPU (its own clock, % of one core).
@@ -217,8 +219,8 @@ def bench_link_reader(seconds: float, gather_s: float) -> dict:
         original_loop(self, transport)
         reader_cpu_s.append(time.thread_time())
 
-    saved_gather_s = link.GATHER_S
-    link.GATHER_S = gather_s
+    saved = link.GATHER_S, link.QUIET_GATHER_S
+    link.GATHER_S, link.QUIET_GATHER_S = gather_s, quiet_s
     link.Link._read_loop = timed_loop
     writer = threading.Thread(target=write_paced, name="eyes-of-bench-writer", daemon=True)
     reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
@@ -230,7 +232,7 @@ def bench_link_reader(seconds: float, gather_s: float) -> dict:
     finally:
         stop.set()
         writer.join(timeout=2)
-        link.GATHER_S = saved_gather_s
+        link.GATHER_S, link.QUIET_GATHER_S = saved
         link.Link._read_loop = original_loop
         os.close(master)
         os.close(slave)
@@ -552,13 +554,14 @@ def main(argv: list[str] | None = None) -> int:
           f"median, {p99_ms:.2f} ms p99, {max_ms:.1f} ms worst; {slow_per_s:.1f} runs/s "
           "over 20 ms")
     if args.link_s > 0:
-        from eyes_of_gui.protocol.link import GATHER_S
+        from eyes_of_gui.protocol.link import GATHER_S, QUIET_GATHER_S
 
         print(f"bench_gui: link reader, 100 ATTITUDE/s in {LINK_PIECE_BYTES}-byte pieces at "
               f"{LINK_BAUD} baud, {args.link_s:g} s each", flush=True)
-        for gather_s in (0.0, GATHER_S):
-            r = bench_link_reader(args.link_s, gather_s)
-            print(f"  gather {1e3 * gather_s:3.0f} ms: last byte written -> decoded median "
+        for gather_s, quiet_s in ((0.0, 0.0), (GATHER_S, GATHER_S), (GATHER_S, QUIET_GATHER_S)):
+            r = bench_link_reader(args.link_s, gather_s, quiet_s)
+            print(f"  gather {1e3 * gather_s:2.0f} ms, quiet {1e3 * quiet_s:2.0f} ms: last byte "
+                  "written -> decoded median "
                   f"{r['delay_ms_median']:.2f} ms, p99 {r['delay_ms_p99']:.2f} ms, max "
                   f"{r['delay_ms_max']:.1f} ms; reader thread {r['reader_cpu_percent']:.2f} %")
     if args.paper_s <= 0 and args.fast_s <= 0:

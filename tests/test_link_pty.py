@@ -21,6 +21,7 @@ from eyes_of_gui.protocol import link as link_module
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.link import Link, RetryPolicy
 from eyes_of_gui.protocol.ports import PortInfo
+from message_factories import stereo_frame
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="needs os.openpty")
 
@@ -245,5 +246,60 @@ def test_a_message_written_whole_is_not_held_back_for_gathering(device, monkeypa
     try:
         device.write(m.Status(1, 1, 1, 0, 1, 0, 0, 211_300))
         inbox.wait(lambda: len(inbox.messages) == 1)
+    finally:
+        link.close()
+
+
+QUIET_STATUS = m.Status(1, 1, 1, 0, 1, 0, 0, 211_300)
+
+
+def test_routine_telemetry_is_gathered_for_the_quiet_wait(device, monkeypatch):
+    """After a read that brought only STATUS/ATTITUDE the reader waits ``QUIET_GATHER_S``:
+    a second STATUS written right after the first is not read within the short wait."""
+    monkeypatch.setattr(link_module, "GATHER_S", 0.0)
+    monkeypatch.setattr(link_module, "QUIET_GATHER_S", 10 * WAIT_S)
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    try:
+        device.write(QUIET_STATUS)
+        inbox.wait(lambda: len(inbox.messages) == 1)
+        device.write(QUIET_STATUS)
+        with inbox.changed:
+            assert not inbox.changed.wait_for(lambda: len(inbox.messages) == 2, 0.5)
+    finally:
+        link.close()
+
+
+def test_a_command_cuts_the_quiet_wait_short(device, monkeypatch):
+    """A command sent while the reader gathers telemetry gets its ACK at once (first attempt),
+    though the quiet wait is longer than the whole retry budget; closing cuts it short too."""
+    monkeypatch.setattr(link_module, "QUIET_GATHER_S", 10 * WAIT_S)
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    try:
+        device.write(QUIET_STATUS)
+        inbox.wait(lambda: len(inbox.messages) == 1)
+        result = link.request(m.Ping())
+        assert (result.outcome, result.attempts) == ("ack", 1)
+        device.write(QUIET_STATUS)
+        inbox.wait(lambda: len(inbox.messages) == 2)
+        reader = link._thread
+    finally:
+        link.close()
+    assert reader is not None and not reader.is_alive()
+
+
+def test_what_follows_a_frame_is_not_held_back(device, monkeypatch):
+    """A frame's FLOW report follows it: after a frame the reader waits only ``GATHER_S``."""
+    monkeypatch.setattr(link_module, "QUIET_GATHER_S", 10 * WAIT_S)
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    try:
+        device.write(stereo_frame(7))
+        inbox.wait(lambda: len(inbox.messages) == 1)
+        flow = m.FlowReport(7, 7000, 1, 2, 3, 4, 5, 6, 7, 15, 8, 9, 10, 11)
+        device.write(flow)
+        inbox.wait(lambda: len(inbox.messages) == 2)
+        assert inbox.messages[1] == flow
     finally:
         link.close()

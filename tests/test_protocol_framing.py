@@ -39,6 +39,16 @@ def test_one_byte_at_a_time_equals_all_at_once():
     assert decoder.stats.frames == 20
 
 
+def test_partial_says_whether_a_feed_ended_inside_a_frame():
+    wire = framing.encode(m.Ping(), 7)
+    decoder = framing.StreamDecoder()
+    assert not decoder.partial
+    decoder.feed(wire[: len(wire) // 2])
+    assert decoder.partial
+    assert [d.message for d in decoder.feed(wire[len(wire) // 2:])] == [m.Ping()]
+    assert not decoder.partial
+
+
 def test_garbage_between_frames_costs_nothing():
     msgs, _ = _frames(3)
     wire = (

@@ -150,6 +150,11 @@ class StreamDecoder:
         self._max_payload = value
         self._max_encoded = max_encoded_size(value)
 
+    @property
+    def partial(self) -> bool:
+        """Whether the last ``feed`` ended inside a frame (its bytes are held, or skipped)."""
+        return bool(self._pending) or self._discarding
+
     def reset(self) -> None:
         """Forget a partial frame and the last seq (after reopening the port); keep the stats."""
         self._pending = b""

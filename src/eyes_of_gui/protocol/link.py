@@ -34,12 +34,14 @@ from eyes_of_gui.protocol.messages import (
     PROTOCOL_MAJOR,
     PROTOCOL_MINOR,
     Ack,
+    Attitude,
     Command,
     Hello,
     HelloReply,
     Message,
     Nak,
     NakCode,
+    Status,
 )
 from eyes_of_gui.protocol.ports import PortInfo, find_port, find_same_device
 from eyes_of_gui.protocol.transports import (
@@ -63,11 +65,33 @@ GATHER_S = 0.010
 A UART behind a pseudo-terminal or a USB bridge arrives in pieces of a few tens of bytes; waking
 and decoding for each costs more than the decoding itself. What was read is decoded and handed
 on first, so the wait delays only bytes that arrive during it, by at most this much: less than
-one 60 Hz display period, and at the platform's 100 Hz telemetry about one wake-up per message
-(a third of the reads of a 4 ms wait; measured in ``benchmarks/bench_gui.py``). After a quiet
-line the first bytes are read as soon as they arrive; fast streams (big reads) never wait."""
+one 60 Hz display period. After a quiet line the first bytes are read as soon as they arrive;
+fast streams (big reads) never wait."""
+QUIET_GATHER_S = 0.025
+"""The wait instead of ``GATHER_S`` when nothing is in flight: the read ended between messages,
+completed only routine telemetry (``ROUTINE_MESSAGES``), and no command awaits its answer (a
+command sent during the wait ends it). Nothing the host is waiting for is then due: a frame's
+FLOW report follows the frame, an answer follows its command. At the platform's 100 Hz ATTITUDE
+this halves the reader's wake-ups (measured in ``benchmarks/bench_gui.py``); a message that
+arrives whole during the wait (a fast USB link) is delayed by at most this much."""
+ROUTINE_MESSAGES: tuple[type[Message], ...] = (Attitude, Status)
+"""Periodic telemetry that nothing waits on: reading it a few milliseconds late costs nothing."""
 GATHER_BELOW_BYTES = 256
 """A read at least this big means a fast stream: read again at once."""
+
+
+def gather_wait_s(read_bytes: int, *, routine_only: bool, partial: bool,
+                  awaiting_answer: bool) -> float:
+    """How long the reader lets bytes gather after a read of ``read_bytes`` (0: read at once).
+
+    ``routine_only``: the read completed nothing but ``ROUTINE_MESSAGES`` (or nothing at all);
+    ``partial``: it ended inside a message; ``awaiting_answer``: a command's ACK is outstanding.
+    """
+    if read_bytes >= GATHER_BELOW_BYTES:
+        return 0.0
+    if routine_only and not partial and not awaiting_answer:
+        return QUIET_GATHER_S
+    return GATHER_S
 
 
 @dataclass(frozen=True)
@@ -178,6 +202,8 @@ class Link:
         self._next_seq = 0
         self._last_reply: Message | None = None
         self._stop = threading.Event()
+        self._nudge = threading.Event()
+        """Set to end the reader's gathering wait early (a command went out, or closing)."""
         self._thread: threading.Thread | None = None
         self._open = False
         self._device_info: HelloReply | None = None
@@ -254,6 +280,7 @@ class Link:
             self._port_info = find_port(self._url) or self._port_info
         self._decoder.reset()
         self._stop.clear()
+        self._nudge.clear()
         self.lost_reason = None
         self.lost_problem = None
         self._device_info = None
@@ -330,6 +357,7 @@ class Link:
             )
             self._counts["commands_sent"] += 1
         self._write(framing.encode(command, seq))
+        self._nudge.set()
         return future
 
     def request(self, command: Command, timeout_s: float | None = None) -> CommandResult:
@@ -395,8 +423,9 @@ class Link:
             logger.debug("%s: write failed: %r", self.name, exc)
 
     def _read_loop(self, transport: serial.SerialBase) -> None:
-        stop = self._stop
-        feed = self._decoder.feed
+        stop, nudge = self._stop, self._nudge
+        decoder = self._decoder
+        feed = decoder.feed
         while not stop.is_set():
             try:
                 data = transport.read(transport.in_waiting or 1)
@@ -416,13 +445,21 @@ class Link:
                     self._check_deadlines()
                 continue
             self._last_rx_s = time.monotonic()
-            decoded_all = feed(data)
-            for decoded in decoded_all:
-                self._dispatch(decoded.message)
+            routine_only = True
+            for decoded in feed(data):
+                message = decoded.message
+                if routine_only and not isinstance(message, ROUTINE_MESSAGES):
+                    routine_only = False
+                self._dispatch(message)
             if self._pending:
                 self._check_deadlines()
-            if len(data) < GATHER_BELOW_BYTES:
-                stop.wait(GATHER_S)
+            # Cleared before the pending commands are looked at: a command sent from here on
+            # ends the wait, one sent before it makes the wait short.
+            nudge.clear()
+            wait_s = gather_wait_s(len(data), routine_only=routine_only,
+                                   partial=decoder.partial, awaiting_answer=bool(self._pending))
+            if wait_s:
+                nudge.wait(wait_s)
 
     def _dispatch(self, message: Message) -> None:
         if isinstance(message, (Ack, Nak)):
@@ -512,6 +549,7 @@ class Link:
             pending = list(self._pending.values())
             self._pending.clear()
         self._stop.set()
+        self._nudge.set()
         thread = self._thread
         if thread is not None and thread is not threading.current_thread():
             cancel = getattr(self._transport, "cancel_read", None)
