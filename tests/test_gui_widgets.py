@@ -60,8 +60,7 @@ def view(qtbot):
 
 def _screen_point(view: FrameView, x: float, y: float):
     """Where the data point (x = column, y = row) lands in the grabbed graphics widget."""
-    scene = view.view_box.mapViewToScene(QPointF(x, y))
-    return view.graphics.mapFromScene(scene)
+    return view.graphics.mapFromScene(QPointF(x, y))
 
 
 # ----------------------------------------------------------------------------- frame view
@@ -110,7 +109,7 @@ def test_arrows_point_the_measured_way(view):
     assert correction_tip.x() < centre.x()
     assert correction_tip.y() > centre.y()
     length_px = np.hypot(tip.x() - centre.x(), tip.y() - centre.y())
-    one_sensor_px = _screen_point(view, 10.0, 9.0).x() - centre.x()
+    one_sensor_px = (_screen_point(view, 18.0, 9.0).x() - _screen_point(view, 0.0, 9.0).x()) / 18
     assert length_px == pytest.approx(one_sensor_px * gain * np.hypot(1.0, 0.5), rel=0.02)
 
 
@@ -119,7 +118,7 @@ def test_invalid_estimate_is_shown_as_invalid_not_as_zero(view):
     view.show_flow_invalid("uniform frame")
     assert not view.flow_arrow.isVisible()
     assert view.invalid_text.isVisible()
-    assert view.invalid_text.textItem.toPlainText() == "invalid: uniform frame"
+    assert view.invalid_text.text() == "invalid: uniform frame"
     assert view.invalid_reason == "uniform frame"
     view.show_flow(0.0, 0.0)
     assert view.flow_arrow.isVisible() and not view.invalid_text.isVisible()
@@ -150,12 +149,11 @@ def test_arrow_gain_changes_length_and_scale_bar(view):
     assert line.length() == pytest.approx(8.0)
 
 
-def test_hover_shows_row_column_and_value(view):
+def test_hover_shows_row_column_and_value(view, qtbot):
     pixels = np.arange(18 * 18, dtype=np.uint16).reshape(18, 18) % 64
     view.show_frame(pixels.astype(np.uint8))
-    scene = view.view_box.mapViewToScene(QPointF(5.5, 3.5))
-    view.graphics.scene().sigMouseMoved.emit(scene)
-    assert view.hover_label.text() == f"row  3, col  5 = {int(pixels[3, 5]):3d}"
+    qtbot.mouseMove(view.graphics.viewport(), _screen_point(view, 5.5, 3.5))
+    qtbot.waitUntil(lambda: view.hover_label.text() == f"row  3, col  5 = {int(pixels[3, 5]):3d}")
     assert view.hover_text(20, 0) == "outside the frame"
 
 

@@ -25,7 +25,7 @@ from PySide6.QtWidgets import (
 )
 
 from eyes_of_gui.app.arrow_item import VectorArrow
-from eyes_of_gui.app.live_view import for_live_data
+from eyes_of_gui.app.frame_canvas import Caption, FrameCanvas
 from eyes_of_gui.app.pixel_image import PixelImageItem
 
 logger = logging.getLogger(__name__)
@@ -58,47 +58,41 @@ class FrameView(QWidget):
         bold.setBold(True)
         self.title_label.setFont(bold)
 
-        self.graphics = for_live_data(pg.GraphicsLayoutWidget())
+        self.graphics = FrameCanvas()
         self.graphics.setObjectName(f"{name}Graphics")
-        self.graphics.ci.setContentsMargins(0, 0, 0, 0)
         self.graphics.setMinimumSize(180, 180)
-        self.view_box = self.graphics.addViewBox(lockAspect=True, enableMouse=False, invertY=True)
-        self.view_box.setMenuEnabled(False)
-        self.view_box.setDefaultPadding(0.0)
+        scene = self.graphics.scene()
         self.image_item = PixelImageItem()
-        self.view_box.addItem(self.image_item)
+        scene.addItem(self.image_item)
 
         self.flow_arrow = VectorArrow(FLOW_COLOR)
         self.correction_arrow = VectorArrow(CORRECTION_COLOR)
-        self.view_box.addItem(self.correction_arrow)
-        self.view_box.addItem(self.flow_arrow)
+        scene.addItem(self.correction_arrow)
+        scene.addItem(self.flow_arrow)
         self.flow_arrow.setVisible(False)
         self.correction_arrow.setVisible(False)
 
-        self.invalid_text = pg.TextItem(
-            "", color=(255, 255, 255), fill=pg.mkBrush(150, 20, 20, 210), anchor=(0.5, 0.5)
-        )
+        self.invalid_text = Caption("", QColor(255, 255, 255), fill=QColor(150, 20, 20, 210))
         self.invalid_text.setZValue(20)
         self.invalid_text.setVisible(False)
-        self.view_box.addItem(self.invalid_text)
+        scene.addItem(self.invalid_text)
 
-        self.waiting_text = pg.TextItem("no frame yet", color=(200, 200, 200), anchor=(0.5, 0.5))
-        self.view_box.addItem(self.waiting_text)
+        self.waiting_text = Caption("no frame yet", QColor(200, 200, 200))
+        scene.addItem(self.waiting_text)
 
         scale_pen = QPen(QColor(255, 255, 255), 2.0)
         scale_pen.setCosmetic(True)
         self.scale_bar = QGraphicsLineItem()
         self.scale_bar.setPen(scale_pen)
         self.scale_bar.setZValue(15)
-        self.view_box.addItem(self.scale_bar)
-        # Qt's own text item (pyqtgraph's TextItem recomputes its transform in Python on
-        # every repaint, and each new frame repaints the view).
+        scene.addItem(self.scale_bar)
+        # Drawn from a cache: each new frame repaints the view, the label rarely changes.
         self.scale_text = QGraphicsSimpleTextItem("1 px")
         self.scale_text.setBrush(QColor(255, 255, 255))
         self.scale_text.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
         self.scale_text.setZValue(15)
         self.scale_text.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
-        self.view_box.addItem(self.scale_text)
+        scene.addItem(self.scale_text)
 
         self.hover_label = QLabel("hover a pixel")
         self.hover_label.setObjectName(f"{name}HoverLabel")
@@ -112,7 +106,7 @@ class FrameView(QWidget):
         layout.addWidget(self.graphics, stretch=1)
         layout.addWidget(self.hover_label)
 
-        self.graphics.scene().sigMouseMoved.connect(self._on_mouse_moved)
+        self.graphics.mouse_moved.connect(self._on_mouse_moved)
         self._apply_geometry()
         self._redraw_overlays()
         self.set_false_colour(False)
@@ -149,7 +143,7 @@ class FrameView(QWidget):
         self._redraw_overlays()
 
     def set_background(self, color: QColor) -> None:
-        self.graphics.setBackground(color)
+        self.graphics.set_background(color)
 
     # -- data ----------------------------------------------------------------------------------
 
@@ -219,7 +213,7 @@ class FrameView(QWidget):
 
     def _apply_geometry(self) -> None:
         rows, cols = self._shape
-        self.view_box.setRange(QRectF(0, 0, cols, rows), padding=0.0)
+        self.graphics.set_frame_rect(QRectF(0, 0, cols, rows))
         centre = self._centre()
         # Above the centre, so the correction arrow (still meaningful) stays visible.
         self.invalid_text.setPos(QPointF(centre.x(), rows * 0.22))
@@ -259,8 +253,6 @@ class FrameView(QWidget):
         self.scale_text.setVisible(show_scale)
 
     def _on_mouse_moved(self, scene_pos: QPointF) -> None:
-        if not self.view_box.sceneBoundingRect().contains(scene_pos):
-            return
-        point = self.view_box.mapSceneToView(scene_pos)
-        row, col = math.floor(point.y()), math.floor(point.x())
-        self.hover_label.setText(self.hover_text(row, col))
+        """Scene coordinates are sensor pixels: (x, y) lies in pixel (floor y, floor x)."""
+        self.hover_label.setText(self.hover_text(math.floor(scene_pos.y()),
+                                                 math.floor(scene_pos.x())))
