@@ -182,7 +182,7 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
     Returns the delay from writing a message's last piece to ``on_message`` (median, p99,
     worst, ms) and the reader thread's CPU (its own clock, % of one core).
     """
-    from eyes_of_gui.protocol import framing, link
+    from eyes_of_gui.protocol import framing, gathering, link
     from eyes_of_gui.protocol.messages import Attitude
 
     master, slave = os.openpty()
@@ -219,8 +219,8 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
         original_loop(self, transport)
         reader_cpu_s.append(time.thread_time())
 
-    saved = link.GATHER_S, link.QUIET_GATHER_S
-    link.GATHER_S, link.QUIET_GATHER_S = gather_s, quiet_s
+    saved = gathering.GATHER_S, gathering.QUIET_GATHER_S
+    gathering.GATHER_S, gathering.QUIET_GATHER_S = gather_s, quiet_s
     link.Link._read_loop = timed_loop
     writer = threading.Thread(target=write_paced, name="eyes-of-bench-writer", daemon=True)
     reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
@@ -232,11 +232,104 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
     finally:
         stop.set()
         writer.join(timeout=2)
-        link.GATHER_S, link.QUIET_GATHER_S = saved
+        gathering.GATHER_S, gathering.QUIET_GATHER_S = saved
         link.Link._read_loop = original_loop
         os.close(master)
         os.close(slave)
     delays_s = [t_s - written_s[t_us] for t_us, t_s in arrived if t_us in written_s]
+    return {
+        "delay_ms_median": 1e3 * statistics.median(delays_s),
+        "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
+        "delay_ms_max": 1e3 * max(delays_s),
+        "reader_cpu_percent": 100.0 * reader_cpu_s[0] / seconds,
+    }
+
+
+MIX_FRAME_PERIOD_S = 1 / 4.73
+"""The paper's stereo frame rate."""
+
+
+def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) -> dict:
+    """The reader thread on a pty fed the paper's mix, each message written whole (as a USB
+    packet or the emulator's pty brings it): ATTITUDE every 10 ms, a stereo frame every
+    1/4.73 s with its FLOW 2 ms later. ``predict`` False makes the reader ignore when the next
+    frame is due; ``quiet_s`` overrides ``QUIET_GATHER_S``.
+
+    Returns the delay from writing a frame to ``on_message`` (median, p99, worst, ms) and the
+    reader thread's CPU (its own clock, % of one core).
+    """
+    import numpy as np
+
+    from eyes_of_gui.protocol import framing, gathering, link
+    from eyes_of_gui.protocol.messages import Attitude, FlowReport, SensorFrame, StereoFrame
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    written_s: dict[int, float] = {}
+    arrived: list[tuple[int, float]] = []
+    reader_cpu_s: list[float] = []
+    stop = threading.Event()
+    sensor = SensorFrame(np.full((18, 18), 20, np.uint8), 30, 20 * 324, 3)
+
+    def on_message(message) -> None:
+        if isinstance(message, StereoFrame):
+            arrived.append((message.frame_id, time.monotonic()))
+
+    def write_mix() -> None:
+        start_s = time.monotonic()
+        seq = tick = frame_id = 0
+        next_frame_s = start_s + MIX_FRAME_PERIOD_S / 2
+        while not stop.is_set():
+            tick += 1
+            due_s = start_s + tick * 0.010
+            while True:
+                now_s = time.monotonic()
+                if next_frame_s <= min(now_s, due_s):
+                    frame_id += 1
+                    frame = StereoFrame(frame_id, 0, 0, sensor, sensor)
+                    os.write(master, framing.encode(frame, seq := (seq + 1) & 0xFFFF))
+                    written_s[frame_id] = time.monotonic()
+                    time.sleep(0.002)
+                    flow = FlowReport(frame_id, 0, 1, 2, 3, 4, 5, 6, 7, 15, 8, 9, 10, 11)
+                    os.write(master, framing.encode(flow, seq := (seq + 1) & 0xFFFF))
+                    next_frame_s += MIX_FRAME_PERIOD_S
+                    continue
+                if now_s >= due_s:
+                    break
+                time.sleep(min(due_s, next_frame_s) - now_s)
+            attitude = Attitude(tick * 10_000, 1.0, 0.0, 0.0, 0.0, 100, -200, 300, (1, 2, 3),
+                                (4, 5, 16384))
+            os.write(master, framing.encode(attitude, seq := (seq + 1) & 0xFFFF))
+
+    original_loop = link.Link._read_loop
+    original_next = gathering.GatherPolicy.next_frame_s
+
+    def timed_loop(self, transport) -> None:
+        original_loop(self, transport)
+        reader_cpu_s.append(time.thread_time())
+
+    saved_quiet_s = gathering.QUIET_GATHER_S
+    if quiet_s is not None:
+        gathering.QUIET_GATHER_S = quiet_s
+    if not predict:
+        gathering.GatherPolicy.next_frame_s = lambda self: None
+    link.Link._read_loop = timed_loop
+    writer = threading.Thread(target=write_mix, name="eyes-of-bench-writer", daemon=True)
+    reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
+    try:
+        reader.open()
+        writer.start()
+        time.sleep(seconds)
+        reader.close()
+    finally:
+        stop.set()
+        writer.join(timeout=2)
+        gathering.QUIET_GATHER_S = saved_quiet_s
+        gathering.GatherPolicy.next_frame_s = original_next
+        link.Link._read_loop = original_loop
+        os.close(master)
+        os.close(slave)
+    delays_s = [t_s - written_s[i] for i, t_s in arrived if i in written_s]
     return {
         "delay_ms_median": 1e3 * statistics.median(delays_s),
         "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
@@ -554,7 +647,7 @@ def main(argv: list[str] | None = None) -> int:
           f"median, {p99_ms:.2f} ms p99, {max_ms:.1f} ms worst; {slow_per_s:.1f} runs/s "
           "over 20 ms")
     if args.link_s > 0:
-        from eyes_of_gui.protocol.link import GATHER_S, QUIET_GATHER_S
+        from eyes_of_gui.protocol.gathering import GATHER_S, QUIET_GATHER_S
 
         print(f"bench_gui: link reader, 100 ATTITUDE/s in {LINK_PIECE_BYTES}-byte pieces at "
               f"{LINK_BAUD} baud, {args.link_s:g} s each", flush=True)
@@ -564,6 +657,15 @@ def main(argv: list[str] | None = None) -> int:
                   "written -> decoded median "
                   f"{r['delay_ms_median']:.2f} ms, p99 {r['delay_ms_p99']:.2f} ms, max "
                   f"{r['delay_ms_max']:.1f} ms; reader thread {r['reader_cpu_percent']:.2f} %")
+        print("bench_gui: link reader, the paper's mix written whole (ATTITUDE 100/s, frame and "
+              f"FLOW 4.73/s), {args.link_s:g} s each", flush=True)
+        for label, predict, quiet_s in (("gather 10 ms after everything", False, GATHER_S),
+                                        ("quiet 25 ms, frames not foreseen", False, None),
+                                        ("quiet 25 ms, frames foreseen", True, None)):
+            r = bench_link_mix(args.link_s, predict, quiet_s)
+            print(f"  {label:33s}: frame written -> decoded median {r['delay_ms_median']:.2f} "
+                  f"ms, p99 {r['delay_ms_p99']:.2f} ms, max {r['delay_ms_max']:.1f} ms; reader "
+                  f"thread {r['reader_cpu_percent']:.2f} %")
     if args.paper_s <= 0 and args.fast_s <= 0:
         return 0
     with tempfile.TemporaryDirectory() as settings_dir:

@@ -15,7 +15,6 @@ import pytest
 import serial
 
 from eyes_of_gui.protocol import framing
-from eyes_of_gui.protocol import link as link_module
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.errors import PortOpenError, PortProblem, ProtocolVersionError
 from eyes_of_gui.protocol.link import Link, RetryPolicy
@@ -255,19 +254,3 @@ def test_wrap_transport_is_applied_at_open_and_again_at_reopen():
     finally:
         link.close()
 
-
-@pytest.mark.parametrize(
-    ("read_bytes", "routine_only", "partial", "awaiting_answer", "expected"),
-    [
-        (link_module.GATHER_BELOW_BYTES, True, False, False, 0.0),
-        (60, True, False, False, link_module.QUIET_GATHER_S),
-        (60, False, False, False, link_module.GATHER_S),
-        (60, True, True, False, link_module.GATHER_S),
-        (60, True, False, True, link_module.GATHER_S),
-    ],
-    ids=["fast stream", "telemetry only", "frame or answer", "inside a message", "command out"],
-)
-def test_how_long_the_reader_gathers(read_bytes, routine_only, partial, awaiting_answer,
-                                     expected):
-    assert link_module.gather_wait_s(read_bytes, routine_only=routine_only, partial=partial,
-                                     awaiting_answer=awaiting_answer) == expected

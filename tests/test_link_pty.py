@@ -16,7 +16,7 @@ import tty
 
 import pytest
 
-from eyes_of_gui.protocol import framing
+from eyes_of_gui.protocol import framing, gathering
 from eyes_of_gui.protocol import link as link_module
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.link import Link, RetryPolicy
@@ -240,7 +240,7 @@ def test_reopen_while_unplugged_is_a_one_line_error(device, monkeypatch):
 def test_a_message_written_whole_is_not_held_back_for_gathering(device, monkeypatch):
     """A USB packet brings a whole message at once: after a quiet line the reader hands it on
     without waiting for more (gathering only delays what arrives after a read)."""
-    monkeypatch.setattr(link_module, "GATHER_S", 3 * WAIT_S)
+    monkeypatch.setattr(gathering, "GATHER_S", 3 * WAIT_S)
     inbox = Inbox()
     link = _open(device, inbox, handshake=False)
     try:
@@ -256,8 +256,8 @@ QUIET_STATUS = m.Status(1, 1, 1, 0, 1, 0, 0, 211_300)
 def test_routine_telemetry_is_gathered_for_the_quiet_wait(device, monkeypatch):
     """After a read that brought only STATUS/ATTITUDE the reader waits ``QUIET_GATHER_S``:
     a second STATUS written right after the first is not read within the short wait."""
-    monkeypatch.setattr(link_module, "GATHER_S", 0.0)
-    monkeypatch.setattr(link_module, "QUIET_GATHER_S", 10 * WAIT_S)
+    monkeypatch.setattr(gathering, "GATHER_S", 0.0)
+    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
     inbox = Inbox()
     link = _open(device, inbox, handshake=False)
     try:
@@ -273,7 +273,7 @@ def test_routine_telemetry_is_gathered_for_the_quiet_wait(device, monkeypatch):
 def test_a_command_cuts_the_quiet_wait_short(device, monkeypatch):
     """A command sent while the reader gathers telemetry gets its ACK at once (first attempt),
     though the quiet wait is longer than the whole retry budget; closing cuts it short too."""
-    monkeypatch.setattr(link_module, "QUIET_GATHER_S", 10 * WAIT_S)
+    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
     inbox = Inbox()
     link = _open(device, inbox, handshake=False)
     try:
@@ -291,7 +291,7 @@ def test_a_command_cuts_the_quiet_wait_short(device, monkeypatch):
 
 def test_what_follows_a_frame_is_not_held_back(device, monkeypatch):
     """A frame's FLOW report follows it: after a frame the reader waits only ``GATHER_S``."""
-    monkeypatch.setattr(link_module, "QUIET_GATHER_S", 10 * WAIT_S)
+    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
     inbox = Inbox()
     link = _open(device, inbox, handshake=False)
     try:

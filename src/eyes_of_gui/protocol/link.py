@@ -3,6 +3,7 @@
 Threads. The reader thread (``eyes-of-link-reader``) reads the transport with a short timeout,
 decodes, matches ACK/NAK to pending commands, retransmits commands whose ACK is overdue, and hands
 every message to ``on_message``; a port error ends it and is reported once through ``on_lost``.
+After a small read it lets bytes gather before reading again (``gathering.py`` says how long).
 Both callbacks run on the reader thread and must not block (a GUI wraps them in Qt signals).
 ``send`` may be called from any thread: it writes the frame under a lock and returns a future.
 ``open``, ``close`` and ``reopen`` belong to the thread that owns the link (the GUI thread).
@@ -30,18 +31,18 @@ from eyes_of_gui.protocol.errors import (
     classify_io_error,
     open_hint,
 )
+from eyes_of_gui.protocol.gathering import ROUTINE_MESSAGES, GatherPolicy
 from eyes_of_gui.protocol.messages import (
     PROTOCOL_MAJOR,
     PROTOCOL_MINOR,
     Ack,
-    Attitude,
     Command,
     Hello,
     HelloReply,
     Message,
     Nak,
     NakCode,
-    Status,
+    StereoFrame,
 )
 from eyes_of_gui.protocol.ports import PortInfo, find_port, find_same_device
 from eyes_of_gui.protocol.transports import (
@@ -59,41 +60,6 @@ READER_THREAD_NAME = "eyes-of-link-reader"
 READ_CHUNK = 4096
 WRITE_TIMEOUT_S = 0.5
 """A write that can't complete in this time means the port is wedged (reported as loss)."""
-GATHER_S = 0.010
-"""After a small read, the reader lets bytes gather this long before it reads again.
-
-A UART behind a pseudo-terminal or a USB bridge arrives in pieces of a few tens of bytes; waking
-and decoding for each costs more than the decoding itself. What was read is decoded and handed
-on first, so the wait delays only bytes that arrive during it, by at most this much: less than
-one 60 Hz display period. After a quiet line the first bytes are read as soon as they arrive;
-fast streams (big reads) never wait."""
-QUIET_GATHER_S = 0.025
-"""The wait instead of ``GATHER_S`` when nothing is in flight: the read ended between messages,
-completed only routine telemetry (``ROUTINE_MESSAGES``), and no command awaits its answer (a
-command sent during the wait ends it). Nothing the host is waiting for is then due: a frame's
-FLOW report follows the frame, an answer follows its command. At the platform's 100 Hz ATTITUDE
-this halves the reader's wake-ups (measured in ``benchmarks/bench_gui.py``); a message that
-arrives whole during the wait (a fast USB link) is delayed by at most this much."""
-ROUTINE_MESSAGES: tuple[type[Message], ...] = (Attitude, Status)
-"""Periodic telemetry that nothing waits on: reading it a few milliseconds late costs nothing."""
-GATHER_BELOW_BYTES = 256
-"""A read at least this big means a fast stream: read again at once."""
-
-
-def gather_wait_s(read_bytes: int, *, routine_only: bool, partial: bool,
-                  awaiting_answer: bool) -> float:
-    """How long the reader lets bytes gather after a read of ``read_bytes`` (0: read at once).
-
-    ``routine_only``: the read completed nothing but ``ROUTINE_MESSAGES`` (or nothing at all);
-    ``partial``: it ended inside a message; ``awaiting_answer``: a command's ACK is outstanding.
-    """
-    if read_bytes >= GATHER_BELOW_BYTES:
-        return 0.0
-    if routine_only and not partial and not awaiting_answer:
-        return QUIET_GATHER_S
-    return GATHER_S
-
-
 @dataclass(frozen=True)
 class RetryPolicy:
     """How long to wait for an ACK, and how often to send a command again (same seq).
@@ -196,6 +162,7 @@ class Link:
         self._retry = retry or RetryPolicy()
         self._read_timeout_s = read_timeout_s
         self._decoder = framing.StreamDecoder()
+        self._gathering = GatherPolicy()
         self._lock = threading.Lock()
         self._write_lock = threading.Lock()
         self._pending: dict[int, _Pending] = {}
@@ -279,6 +246,7 @@ class Link:
         if self._url is not None and url_scheme(self._url) is None:
             self._port_info = find_port(self._url) or self._port_info
         self._decoder.reset()
+        self._gathering.reset()
         self._stop.clear()
         self._nudge.clear()
         self.lost_reason = None
@@ -424,7 +392,7 @@ class Link:
 
     def _read_loop(self, transport: serial.SerialBase) -> None:
         stop, nudge = self._stop, self._nudge
-        decoder = self._decoder
+        decoder, gathering = self._decoder, self._gathering
         feed = decoder.feed
         while not stop.is_set():
             try:
@@ -444,20 +412,23 @@ class Link:
                 if self._pending:
                     self._check_deadlines()
                 continue
-            self._last_rx_s = time.monotonic()
+            now_s = self._last_rx_s = time.monotonic()
             routine_only = True
             for decoded in feed(data):
                 message = decoded.message
                 if routine_only and not isinstance(message, ROUTINE_MESSAGES):
                     routine_only = False
+                if isinstance(message, StereoFrame):
+                    gathering.note_frame(now_s)
                 self._dispatch(message)
             if self._pending:
                 self._check_deadlines()
             # Cleared before the pending commands are looked at: a command sent from here on
             # ends the wait, one sent before it makes the wait short.
             nudge.clear()
-            wait_s = gather_wait_s(len(data), routine_only=routine_only,
-                                   partial=decoder.partial, awaiting_answer=bool(self._pending))
+            wait_s = gathering.wait_s(now_s, len(data), routine_only=routine_only,
+                                      partial=decoder.partial,
+                                      awaiting_answer=bool(self._pending))
             if wait_s:
                 nudge.wait(wait_s)
 

@@ -1,0 +1,97 @@
+"""When the link's reader reads again: small reads are gathered, what is awaited is not delayed.
+
+A UART behind a pseudo-terminal or a USB bridge arrives in pieces, and the platform sends
+ATTITUDE 100 times a second: waking and decoding for each piece or message costs far more than
+the decoding itself (on a small virtual machine a wake-up alone is about 0.1 ms of CPU). So
+after a small read the reader waits before it reads again, and what arrives meanwhile waits
+with it:
+
+- ``GATHER_S`` after a read that ended inside a message or brought something a reply may follow
+  (a frame's FLOW report follows the frame), or while a command awaits its answer;
+- ``QUIET_GATHER_S`` after a read that brought only routine telemetry (``ROUTINE_MESSAGES``):
+  nothing the host waits for is due, and the 100 Hz ATTITUDE costs half the wake-ups;
+- but never past the moment the next stereo frame is expected (the median of the last frame
+  intervals, ``FRAME_LEAD_S`` early): from then on the short wait, so that a frame is read
+  within ``GATHER_S`` of arriving, as if there were no quiet wait;
+- no wait after a big read (a fast stream).
+
+A command sent during a wait ends it (the Link's business); after a quiet line the first bytes
+are read as soon as they arrive.
+"""
+
+from __future__ import annotations
+
+import statistics
+from collections import deque
+
+from eyes_of_gui.protocol.messages import Attitude, Message, Status
+
+GATHER_S = 0.010
+"""The short wait: less than one 60 Hz display period."""
+QUIET_GATHER_S = 0.025
+"""The wait after routine telemetry while no frame is due."""
+FRAME_LEAD_S = 0.010
+"""How long before a frame is expected the short waits take over (the frames' jitter)."""
+FRAME_HISTORY = 5
+"""Frame intervals the expected next frame is estimated from (their median: one late or
+dropped frame doesn't move it)."""
+MAX_FRAME_INTERVAL_S = 2.0
+"""Frames further apart are not a stream to wait for."""
+GATHER_BELOW_BYTES = 256
+"""A read at least this big means a fast stream: read again at once."""
+ROUTINE_MESSAGES: tuple[type[Message], ...] = (Attitude, Status)
+"""Periodic telemetry that nothing waits on: reading it a few milliseconds late costs nothing."""
+
+
+class GatherPolicy:
+    """The reader's wait after each read; told when each stereo frame arrives."""
+
+    def __init__(self) -> None:
+        self._intervals: deque[float] = deque(maxlen=FRAME_HISTORY)
+        self._last_frame_s: float | None = None
+        self._interval_s: float | None = None
+
+    def reset(self) -> None:
+        """A new connection: forget the frame timing."""
+        self._intervals.clear()
+        self._last_frame_s = None
+        self._interval_s = None
+
+    def note_frame(self, now_s: float) -> None:
+        last, self._last_frame_s = self._last_frame_s, now_s
+        if last is None:
+            return
+        interval = now_s - last
+        if interval > MAX_FRAME_INTERVAL_S:
+            self._intervals.clear()
+            self._interval_s = None
+            return
+        self._intervals.append(interval)
+        self._interval_s = statistics.median(self._intervals)
+
+    def next_frame_s(self) -> float | None:
+        """When the next stereo frame is expected to arrive, or None (no steady stream)."""
+        if self._interval_s is None or self._last_frame_s is None:
+            return None
+        return self._last_frame_s + self._interval_s
+
+    def wait_s(self, now_s: float, read_bytes: int, *, routine_only: bool, partial: bool,
+               awaiting_answer: bool) -> float:
+        """How long to let bytes gather after a read of ``read_bytes`` (0: read at once).
+
+        ``routine_only``: the read completed nothing but ``ROUTINE_MESSAGES`` (or nothing at
+        all); ``partial``: it ended inside a message; ``awaiting_answer``: a command's ACK is
+        outstanding.
+        """
+        if read_bytes >= GATHER_BELOW_BYTES:
+            return 0.0
+        if not routine_only or partial or awaiting_answer:
+            return GATHER_S
+        due_s = self.next_frame_s()
+        if due_s is None or now_s > due_s + (self._interval_s or 0.0):
+            # No stream, or the frame is a whole interval overdue: it isn't coming soon.
+            return QUIET_GATHER_S
+        lead_s = due_s - FRAME_LEAD_S - now_s
+        if lead_s >= QUIET_GATHER_S:
+            return QUIET_GATHER_S
+        return max(lead_s, GATHER_S)
