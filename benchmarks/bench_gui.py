@@ -247,6 +247,7 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
 
 MIX_FRAME_PERIOD_S = 1 / 4.73
 """The paper's stereo frame rate."""
+MIX_WARMUP_FRAMES = 3
 
 
 def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) -> dict:
@@ -329,7 +330,8 @@ def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) 
         link.Link._read_loop = original_loop
         os.close(master)
         os.close(slave)
-    delays_s = [t_s - written_s[i] for i, t_s in arrived if i in written_s]
+    delays_s = [t_s - written_s[i] for i, t_s in arrived
+                if i in written_s and i > MIX_WARMUP_FRAMES]
     return {
         "delay_ms_median": 1e3 * statistics.median(delays_s),
         "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
@@ -659,9 +661,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['delay_ms_max']:.1f} ms; reader thread {r['reader_cpu_percent']:.2f} %")
         print("bench_gui: link reader, the paper's mix written whole (ATTITUDE 100/s, frame and "
               f"FLOW 4.73/s), {args.link_s:g} s each", flush=True)
+        quiet = f"quiet {1e3 * QUIET_GATHER_S:.0f} ms"
         for label, predict, quiet_s in (("gather 10 ms after everything", False, GATHER_S),
-                                        ("quiet 25 ms, frames not foreseen", False, None),
-                                        ("quiet 25 ms, frames foreseen", True, None)):
+                                        (f"{quiet}, frames not foreseen", False, None),
+                                        (f"{quiet}, frames foreseen", True, None)):
             r = bench_link_mix(args.link_s, predict, quiet_s)
             print(f"  {label:33s}: frame written -> decoded median {r['delay_ms_median']:.2f} "
                   f"ms, p99 {r['delay_ms_p99']:.2f} ms, max {r['delay_ms_max']:.1f} ms; reader "
