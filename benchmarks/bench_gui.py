@@ -18,9 +18,11 @@ process so that the device's own work is not charged to the app:
    over the run (target: none), and the delay from a frame's last byte arriving to the frame view
    painting it (target under 20 ms).
 
-A first, short run measures the link's reader alone: not gathering small reads, gathering
-them ``GATHER_S``, and gathering longer after routine telemetry (``QUIET_GATHER_S``)
-(``--link-s``). A run of 0 seconds is skipped. ``--profile FILE`` writes a cProfile of the GUI
+First the link's reader alone on a pseudo-terminal (``--link-s`` seconds each): 100 ATTITUDE/s
+in UART-paced pieces, not gathering small reads, gathering them ``GATHER_S``, and gathering
+longer after routine telemetry (``QUIET_GATHER_S``); then the paper's mix written whole
+(ATTITUDE, frames and FLOW), with frames foreseen or not, for the delay from writing a frame to
+its decoding. A run of 0 seconds is skipped. ``--profile FILE`` writes a cProfile of the GUI
 thread over the paper-rate run (read it with ``python -m pstats FILE``). ``--feeder`` runs the
 feeder itself (used by the benchmark, not by hand).
 """
