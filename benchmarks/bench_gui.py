@@ -30,6 +30,7 @@ feeder itself (used by the benchmark, not by hand).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import dataclasses
 import os
@@ -177,6 +178,65 @@ emulator's UART model (measured: reads of 1-20 bytes, median 4)."""
 LINK_BAUD = 115_200
 
 
+MIX_FRAME_PERIOD_S = 1 / 4.73
+"""The paper's stereo frame rate."""
+MIX_WARMUP_FRAMES = 3
+
+
+@contextlib.contextmanager
+def _patched(target, **values):
+    """``target``'s attributes set to ``values`` for the ``with`` block."""
+    saved = {name: getattr(target, name) for name in values}
+    for name, value in values.items():
+        setattr(target, name, value)
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            setattr(target, name, value)
+
+
+def _run_reader(seconds: float, write, on_message) -> float:
+    """A Link's reader on a fresh pty for ``seconds``, fed by ``write(master_fd, stop_event)``
+    on a thread of its own; returns the reader thread's CPU seconds (its own clock)."""
+    from eyes_of_gui.protocol import link
+
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    reader_cpu_s: list[float] = []
+    stop = threading.Event()
+    original_loop = link.Link._read_loop
+
+    def timed_loop(self, transport) -> None:
+        original_loop(self, transport)
+        reader_cpu_s.append(time.thread_time())
+
+    writer = threading.Thread(target=write, args=(master, stop), name="eyes-of-bench-writer",
+                              daemon=True)
+    reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
+    try:
+        with _patched(link.Link, _read_loop=timed_loop):
+            reader.open()
+            writer.start()
+            time.sleep(seconds)
+            reader.close()
+    finally:
+        stop.set()
+        writer.join(timeout=2)
+        os.close(master)
+        os.close(slave)
+    return reader_cpu_s[0]
+
+
+def _delay_figures(delays_s: list[float], reader_cpu_s: float, seconds: float) -> dict:
+    return {
+        "delay_ms_median": 1e3 * statistics.median(delays_s),
+        "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
+        "delay_ms_max": 1e3 * max(delays_s),
+        "reader_cpu_percent": 100.0 * reader_cpu_s / seconds,
+    }
+
+
 def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
     """The reader thread on a pty fed 100 ATTITUDE/s in UART-paced pieces, with ``GATHER_S``
     and ``QUIET_GATHER_S`` set to ``gather_s`` and ``quiet_s``.
@@ -184,20 +244,16 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
     Returns the delay from writing a message's last piece to ``on_message`` (median, p99,
     worst, ms) and the reader thread's CPU (its own clock, % of one core).
     """
-    from eyes_of_gui.protocol import framing, gathering, link
+    from eyes_of_gui.protocol import framing, gathering
     from eyes_of_gui.protocol.messages import Attitude
 
-    master, slave = os.openpty()
-    tty.setraw(slave)
     written_s: dict[int, float] = {}
     arrived: list[tuple[int, float]] = []
-    reader_cpu_s: list[float] = []
-    stop = threading.Event()
 
     def on_message(message) -> None:
         arrived.append((message.t_us, time.monotonic()))
 
-    def write_paced() -> None:
+    def write_paced(master: int, stop: threading.Event) -> None:
         piece_s = LINK_PIECE_BYTES * 10 / LINK_BAUD
         t_us = 0
         next_s = time.monotonic()
@@ -215,41 +271,10 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
             next_s += 0.010
             time.sleep(max(next_s - time.monotonic(), 0.0))
 
-    original_loop = link.Link._read_loop
-
-    def timed_loop(self, transport) -> None:
-        original_loop(self, transport)
-        reader_cpu_s.append(time.thread_time())
-
-    saved = gathering.GATHER_S, gathering.QUIET_GATHER_S
-    gathering.GATHER_S, gathering.QUIET_GATHER_S = gather_s, quiet_s
-    link.Link._read_loop = timed_loop
-    writer = threading.Thread(target=write_paced, name="eyes-of-bench-writer", daemon=True)
-    reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
-    try:
-        reader.open()
-        writer.start()
-        time.sleep(seconds)
-        reader.close()
-    finally:
-        stop.set()
-        writer.join(timeout=2)
-        gathering.GATHER_S, gathering.QUIET_GATHER_S = saved
-        link.Link._read_loop = original_loop
-        os.close(master)
-        os.close(slave)
+    with _patched(gathering, GATHER_S=gather_s, QUIET_GATHER_S=quiet_s):
+        cpu_s = _run_reader(seconds, write_paced, on_message)
     delays_s = [t_s - written_s[t_us] for t_us, t_s in arrived if t_us in written_s]
-    return {
-        "delay_ms_median": 1e3 * statistics.median(delays_s),
-        "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
-        "delay_ms_max": 1e3 * max(delays_s),
-        "reader_cpu_percent": 100.0 * reader_cpu_s[0] / seconds,
-    }
-
-
-MIX_FRAME_PERIOD_S = 1 / 4.73
-"""The paper's stereo frame rate."""
-MIX_WARMUP_FRAMES = 3
+    return _delay_figures(delays_s, cpu_s, seconds)
 
 
 def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) -> dict:
@@ -258,27 +283,24 @@ def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) 
     1/4.73 s with its FLOW 2 ms later. ``predict`` False makes the reader ignore when the next
     frame is due; ``quiet_s`` overrides ``QUIET_GATHER_S``.
 
-    Returns the delay from writing a frame to ``on_message`` (median, p99, worst, ms) and the
-    reader thread's CPU (its own clock, % of one core).
+    Returns the delay from writing a frame to ``on_message`` (median, p99, worst, ms; the first
+    ``MIX_WARMUP_FRAMES`` left out: before two frame intervals are known no frame can be foreseen)
+    and the reader thread's CPU (its own clock, % of one core).
     """
     import numpy as np
 
-    from eyes_of_gui.protocol import framing, gathering, link
+    from eyes_of_gui.protocol import framing, gathering
     from eyes_of_gui.protocol.messages import Attitude, FlowReport, SensorFrame, StereoFrame
 
-    master, slave = os.openpty()
-    tty.setraw(slave)
     written_s: dict[int, float] = {}
     arrived: list[tuple[int, float]] = []
-    reader_cpu_s: list[float] = []
-    stop = threading.Event()
     sensor = SensorFrame(np.full((18, 18), 20, np.uint8), 30, 20 * 324, 3)
 
     def on_message(message) -> None:
         if isinstance(message, StereoFrame):
             arrived.append((message.frame_id, time.monotonic()))
 
-    def write_mix() -> None:
+    def write_mix(master: int, stop: threading.Event) -> None:
         start_s = time.monotonic()
         seq = tick = frame_id = 0
         next_frame_s = start_s + MIX_FRAME_PERIOD_S / 2
@@ -304,42 +326,13 @@ def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) 
                                 (4, 5, 16384))
             os.write(master, framing.encode(attitude, seq := (seq + 1) & 0xFFFF))
 
-    original_loop = link.Link._read_loop
-    original_next = gathering.GatherPolicy.next_frame_s
-
-    def timed_loop(self, transport) -> None:
-        original_loop(self, transport)
-        reader_cpu_s.append(time.thread_time())
-
-    saved_quiet_s = gathering.QUIET_GATHER_S
-    if quiet_s is not None:
-        gathering.QUIET_GATHER_S = quiet_s
-    if not predict:
-        gathering.GatherPolicy.next_frame_s = lambda self: None
-    link.Link._read_loop = timed_loop
-    writer = threading.Thread(target=write_mix, name="eyes-of-bench-writer", daemon=True)
-    reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
-    try:
-        reader.open()
-        writer.start()
-        time.sleep(seconds)
-        reader.close()
-    finally:
-        stop.set()
-        writer.join(timeout=2)
-        gathering.QUIET_GATHER_S = saved_quiet_s
-        gathering.GatherPolicy.next_frame_s = original_next
-        link.Link._read_loop = original_loop
-        os.close(master)
-        os.close(slave)
+    settings = {} if quiet_s is None else {"QUIET_GATHER_S": quiet_s}
+    foresight = {} if predict else {"next_frame_s": lambda self: None}
+    with _patched(gathering, **settings), _patched(gathering.GatherPolicy, **foresight):
+        cpu_s = _run_reader(seconds, write_mix, on_message)
     delays_s = [t_s - written_s[i] for i, t_s in arrived
                 if i in written_s and i > MIX_WARMUP_FRAMES]
-    return {
-        "delay_ms_median": 1e3 * statistics.median(delays_s),
-        "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
-        "delay_ms_max": 1e3 * max(delays_s),
-        "reader_cpu_percent": 100.0 * reader_cpu_s[0] / seconds,
-    }
+    return _delay_figures(delays_s, cpu_s, seconds)
 
 
 # ----------------------------------------------------------------------------- app side

@@ -253,39 +253,39 @@ def test_a_message_written_whole_is_not_held_back_for_gathering(device, monkeypa
 QUIET_STATUS = m.Status(1, 1, 1, 0, 1, 0, 0, 211_300)
 
 
-def test_routine_telemetry_is_gathered_for_the_quiet_wait(device, monkeypatch):
-    """After a read that brought only STATUS/ATTITUDE the reader waits ``QUIET_GATHER_S``:
-    a second STATUS written right after the first is not read within the short wait."""
+@pytest.fixture
+def quiet(device, monkeypatch):
+    """A link whose reader has just read a STATUS and gathers for ``QUIET_GATHER_S``, set far
+    longer than any wait of these tests (and than the whole retry budget)."""
     monkeypatch.setattr(gathering, "GATHER_S", 0.0)
     monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
     inbox = Inbox()
     link = _open(device, inbox, handshake=False)
-    try:
-        device.write(QUIET_STATUS)
-        inbox.wait(lambda: len(inbox.messages) == 1)
-        device.write(QUIET_STATUS)
-        with inbox.changed:
-            assert not inbox.changed.wait_for(lambda: len(inbox.messages) == 2, 0.5)
-    finally:
-        link.close()
+    device.write(QUIET_STATUS)
+    inbox.wait(lambda: len(inbox.messages) == 1)
+    yield link, inbox
+    link.close()
 
 
-def test_a_command_cuts_the_quiet_wait_short(device, monkeypatch):
-    """A command sent while the reader gathers telemetry gets its ACK at once (first attempt),
-    though the quiet wait is longer than the whole retry budget; closing cuts it short too."""
-    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
-    inbox = Inbox()
-    link = _open(device, inbox, handshake=False)
-    try:
-        device.write(QUIET_STATUS)
-        inbox.wait(lambda: len(inbox.messages) == 1)
-        result = link.request(m.Ping())
-        assert (result.outcome, result.attempts) == ("ack", 1)
-        device.write(QUIET_STATUS)
-        inbox.wait(lambda: len(inbox.messages) == 2)
-        reader = link._thread
-    finally:
-        link.close()
+def test_routine_telemetry_is_gathered_for_the_quiet_wait(quiet, device):
+    """After a read that brought only STATUS/ATTITUDE the reader waits ``QUIET_GATHER_S``:
+    a second STATUS written right after the first is not read within the short wait."""
+    _, inbox = quiet
+    device.write(QUIET_STATUS)
+    with inbox.changed:
+        assert not inbox.changed.wait_for(lambda: len(inbox.messages) == 2, 0.5)
+
+
+def test_a_command_cuts_the_quiet_wait_short(quiet, device):
+    """A command sent while the reader gathers telemetry gets its ACK at once (first attempt);
+    closing cuts the wait short too."""
+    link, inbox = quiet
+    result = link.request(m.Ping())
+    assert (result.outcome, result.attempts) == ("ack", 1)
+    device.write(QUIET_STATUS)
+    inbox.wait(lambda: len(inbox.messages) == 2)
+    reader = link._thread
+    link.close()
     assert reader is not None and not reader.is_alive()
 
 

@@ -423,9 +423,12 @@ class Link:
                 self._dispatch(message)
             if self._pending:
                 self._check_deadlines()
-            # Cleared before the pending commands are looked at: a command sent from here on
-            # ends the wait, one sent before it makes the wait short.
+            # Cleared before the pending commands and the stop flag are looked at: a command
+            # sent or a close from here on ends the wait; one before it makes the wait short,
+            # or ends the loop.
             nudge.clear()
+            if stop.is_set():
+                break
             wait_s = gathering.wait_s(now_s, len(data), routine_only=routine_only,
                                       partial=decoder.partial,
                                       awaiting_answer=bool(self._pending))
