@@ -60,6 +60,8 @@ READER_THREAD_NAME = "eyes-of-link-reader"
 READ_CHUNK = 4096
 WRITE_TIMEOUT_S = 0.5
 """A write that can't complete in this time means the port is wedged (reported as loss)."""
+
+
 @dataclass(frozen=True)
 class RetryPolicy:
     """How long to wait for an ACK, and how often to send a command again (same seq).
@@ -423,9 +425,8 @@ class Link:
                 self._dispatch(message)
             if self._pending:
                 self._check_deadlines()
-            # Cleared before the pending commands and the stop flag are looked at: a command
-            # sent or a close from here on ends the wait; one before it makes the wait short,
-            # or ends the loop.
+            # Cleared first: a command or a close from here on ends the wait; one that came
+            # before is seen below (a command makes the wait short, a close ends the loop).
             nudge.clear()
             if stop.is_set():
                 break
