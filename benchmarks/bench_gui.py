@@ -387,6 +387,99 @@ class Samples:
         return self._data[: min(self._count, self._data.shape[0])].tolist()
 
 
+STALL_S = 0.030
+"""An event-loop delay this long is a stall worth explaining."""
+LONG_STEP_S = 0.010
+"""A step (display tick, window repaint, one read's decoding, full garbage collection) this
+long is a suspect for a stall it overlaps."""
+
+
+class StallWitness:
+    """What went on around each stall: long display ticks and window repaints (GUI thread),
+    long decodes of one read (the link's reader, which holds the interpreter meanwhile) and full
+    (generation 2) garbage collections, each with when it ended."""
+
+    def __init__(self, window) -> None:
+        import gc
+
+        from PySide6.QtCore import QEvent
+
+        from eyes_of_gui.protocol import framing
+
+        self.steps: list[tuple[str, float, float]] = []
+        """(what, end, duration) of each long step."""
+        self._gc_start_s: float | None = None
+        self._recording = False
+        display = window.display
+        original_tick = display.tick
+        original_event = window.event
+        update_request = QEvent.Type.UpdateRequest
+
+        def tick(*args, **kwargs):
+            start = time.monotonic()
+            original_tick(*args, **kwargs)
+            self._note("display tick", start)
+
+        def event(ev):
+            if ev.type() != update_request:
+                return original_event(ev)
+            start = time.monotonic()
+            handled = original_event(ev)
+            self._note("window repaint", start)
+            return handled
+
+        def on_gc(phase: str, info: dict) -> None:
+            if info.get("generation") != 2:
+                return
+            if phase == "start":
+                self._gc_start_s = time.monotonic()
+            elif self._gc_start_s is not None:
+                self._note("full garbage collection", self._gc_start_s)
+
+        original_feed = framing.StreamDecoder.feed
+
+        def feed(decoder, data):
+            start = time.monotonic()
+            decoded = original_feed(decoder, data)
+            self._note("reader decode", start)
+            return decoded
+
+        display.tick = tick
+        window.event = event
+        gc.callbacks.append(on_gc)
+        self._on_gc = on_gc
+        self._framing, self._original_feed = framing, original_feed
+        framing.StreamDecoder.feed = feed
+
+    def _note(self, what: str, start_s: float) -> None:
+        end_s = time.monotonic()
+        if self._recording and end_s - start_s >= LONG_STEP_S:
+            self.steps.append((what, end_s, end_s - start_s))
+
+    def start(self) -> None:
+        self.steps.clear()
+        self._recording = True
+
+    def stop(self) -> None:
+        import gc
+
+        self._recording = False
+        if self._on_gc in gc.callbacks:
+            gc.callbacks.remove(self._on_gc)
+        self._framing.StreamDecoder.feed = self._original_feed
+
+    def explain(self, stalls: list[tuple[float, float, float]]) -> list[str]:
+        """For each (end, lateness, GUI CPU) stall, the long steps that overlap it."""
+        out = []
+        for end_s, late_s, cpu_s in stalls:
+            begin_s = end_s - late_s - 0.001
+            causes = [f"{what} {1e3 * duration:.0f} ms" for what, step_end_s, duration in self.steps
+                      if step_end_s >= begin_s and step_end_s - duration <= end_s]
+            out.append(f"{1e3 * late_s:.0f} ms, GUI thread ran {1e3 * cpu_s:.0f} ms of it: "
+                       f"{', '.join(causes) or 'no long step'}")
+        return out
+
+
 class Probe:
     """Event-loop lateness (1 ms timer), paint delay of frames, backlog and memory samples."""
 
@@ -398,6 +491,10 @@ class Probe:
         self.lateness_s = Samples(round(seconds * 1100) + 1000)
         self.paint_delays_s = Samples(round(seconds * 200) + 1000)
         self.backlog = Samples(round(seconds * 30) + 100)
+        self.stalls: list[tuple[float, float, float]] = []
+        """(when it ended, lateness, GUI thread CPU during it) of each event-loop delay over
+        ``STALL_S``: a thread that was kept from running has used little CPU."""
+        self._last_cpu_s = 0.0
         self._last_s: float | None = None
         self._current: tuple[int, float] | None = None
         self._painted: int | None = None
@@ -434,18 +531,21 @@ class Probe:
         self.lateness_s.clear()
         self.paint_delays_s.clear()
         self.backlog.clear()
+        self.stalls.clear()
         self._last_s = None
 
     def stop(self) -> None:
         self.timer.stop()
 
     def _on_tick(self) -> None:
-        now = time.monotonic()
+        now, cpu_s = time.monotonic(), time.thread_time()
         if self._last_s is not None:
             late = max(now - self._last_s - 0.001, 0.0)
             self.lateness_s.append(late)
             self.max_late_s = max(self.max_late_s, late)
-        self._last_s = now
+            if late >= STALL_S:
+                self.stalls.append((now, late, cpu_s - self._last_cpu_s))
+        self._last_s, self._last_cpu_s = now, cpu_s
         if len(self.lateness_s) % 50 == 0:
             self.backlog.append(self.window.bridge.store.backlog())
 
@@ -570,8 +670,10 @@ def bench_fast(settings_dir: str, seconds: float, fps: float) -> dict:
     try:
         window = _open_window(settings_dir, path)
         probe = Probe(window, seconds)
+        witness = StallWitness(window)
         _run_for(WARMUP_S)
         probe.start()
+        witness.start()
         store = window.bridge.store
         frames_rx0 = store.total_frames
         frames0 = window.display.metrics.frames_shown
@@ -589,6 +691,7 @@ def bench_fast(settings_dir: str, seconds: float, fps: float) -> dict:
         wall_s = time.monotonic() - wall0
         cpu_s = _cpu_s() - cpu0
         probe.stop()
+        witness.stop()
         half = len(rss_samples) // 2
         result = {
             "rx_fps": (store.total_frames - frames_rx0) / wall_s,
@@ -609,6 +712,7 @@ def bench_fast(settings_dir: str, seconds: float, fps: float) -> dict:
             "cpu_percent": 100.0 * cpu_s / wall_s,
             "gui_cpu_percent": 100.0 * (
                 _thread_cpu_s().get(threading.get_native_id(), 0.0) - gui0) / wall_s,
+            "stalls": witness.explain(probe.stalls),
             "seconds": wall_s,
         }
         window.close()
@@ -699,6 +803,8 @@ def main(argv: list[str] | None = None) -> int:
               f"max {fast['paint_delay_ms_max']:.1f} ms (target < 20 ms)")
         print(f"  CPU used by the app          {fast['cpu_percent']:7.1f} % of one core "
               f"(GUI thread {fast['gui_cpu_percent']:.1f} %)")
+        print(f"  stalls over {1e3 * STALL_S:.0f} ms            {len(fast['stalls'])}"
+              + "".join(f"\n    {line}" for line in fast["stalls"]))
     return 0
 
 
