@@ -60,21 +60,27 @@ class GatherPolicy:
 
     def note_frame(self, now_s: float) -> None:
         last, self._last_frame_s = self._last_frame_s, now_s
+        self._interval_s = None  # worked out again when asked: at 1000 frames/s it rarely is
         if last is None:
             return
         interval = now_s - last
         if interval > MAX_FRAME_INTERVAL_S:
             self._intervals.clear()
-            self._interval_s = None
-            return
-        self._intervals.append(interval)
-        self._interval_s = statistics.median(self._intervals)
+        else:
+            self._intervals.append(interval)
+
+    def frame_interval_s(self) -> float | None:
+        """The median of the last frame intervals, or None (no steady stream)."""
+        if self._interval_s is None and self._intervals:
+            self._interval_s = statistics.median(self._intervals)
+        return self._interval_s
 
     def next_frame_s(self) -> float | None:
         """When the next stereo frame is expected to arrive, or None (no steady stream)."""
-        if self._interval_s is None or self._last_frame_s is None:
+        interval_s = self.frame_interval_s()
+        if interval_s is None or self._last_frame_s is None:
             return None
-        return self._last_frame_s + self._interval_s
+        return self._last_frame_s + interval_s
 
     def wait_s(self, now_s: float, read_bytes: int, *, routine_only: bool, partial: bool,
                awaiting_answer: bool) -> float:
@@ -89,7 +95,7 @@ class GatherPolicy:
         if not routine_only or partial or awaiting_answer:
             return GATHER_S
         due_s = self.next_frame_s()
-        if due_s is None or now_s > due_s + (self._interval_s or 0.0):
+        if due_s is None or now_s > due_s + (self.frame_interval_s() or 0.0):
             # No stream, or the frame is a whole interval overdue: it isn't coming soon.
             return QUIET_GATHER_S
         lead_s = due_s - FRAME_LEAD_S - now_s
