@@ -1,12 +1,15 @@
-"""Settings for the pyqtgraph views that redraw live data (GUI thread)."""
+"""Settings for the graphics views that redraw live data (GUI thread)."""
 
 from __future__ import annotations
 
-import pyqtgraph as pg
-from PySide6.QtWidgets import QGraphicsScene
+from typing import TypeVar
+
+from PySide6.QtWidgets import QGraphicsScene, QGraphicsView
+
+View = TypeVar("View", bound=QGraphicsView)
 
 
-def for_live_data(view: pg.GraphicsView) -> pg.GraphicsView:
+def for_live_data(view: View) -> View:
     """Drop the scene's BSP index: Qt's advice for a scene of a few items that change on every
     refresh, where keeping the index costs more than it saves (GUI thread at the paper's rate
     0.1-1.1 % of a core less in three side-by-side pairs, 0.6 % on average). Returns ``view``."""
