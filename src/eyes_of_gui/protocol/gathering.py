@@ -50,17 +50,14 @@ class GatherPolicy:
     def __init__(self) -> None:
         self._intervals: deque[float] = deque(maxlen=FRAME_HISTORY)
         self._last_frame_s: float | None = None
-        self._interval_s: float | None = None
 
     def reset(self) -> None:
         """A new connection: forget the frame timing."""
         self._intervals.clear()
         self._last_frame_s = None
-        self._interval_s = None
 
     def note_frame(self, now_s: float) -> None:
         last, self._last_frame_s = self._last_frame_s, now_s
-        self._interval_s = None  # worked out again when asked: at 1000 frames/s it rarely is
         if last is None:
             return
         interval = now_s - last
@@ -70,10 +67,9 @@ class GatherPolicy:
             self._intervals.append(interval)
 
     def frame_interval_s(self) -> float | None:
-        """The median of the last frame intervals, or None (no steady stream)."""
-        if self._interval_s is None and self._intervals:
-            self._interval_s = statistics.median(self._intervals)
-        return self._interval_s
+        """The median of the last frame intervals, or None (no steady stream). Worked out when
+        a wait asks (at 1000 frames/s reads are big and rarely do), not for every frame."""
+        return statistics.median(self._intervals) if self._intervals else None
 
     def next_frame_s(self) -> float | None:
         """When the next stereo frame is expected to arrive, or None (no steady stream)."""
