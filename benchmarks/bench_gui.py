@@ -30,7 +30,6 @@ feeder itself (used by the benchmark, not by hand).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import cProfile
 import dataclasses
 import os
@@ -44,6 +43,7 @@ import threading
 import time
 import tty
 from pathlib import Path
+from unittest import mock
 
 FEED_RECORD_S = 2.0
 """Device seconds of fast-profile output recorded once and looped by the feeder."""
@@ -183,19 +183,6 @@ MIX_FRAME_PERIOD_S = 1 / 4.73
 MIX_WARMUP_FRAMES = 3
 
 
-@contextlib.contextmanager
-def _patched(target, **values):
-    """``target``'s attributes set to ``values`` for the ``with`` block."""
-    saved = {name: getattr(target, name) for name in values}
-    for name, value in values.items():
-        setattr(target, name, value)
-    try:
-        yield
-    finally:
-        for name, value in saved.items():
-            setattr(target, name, value)
-
-
 def _run_reader(seconds: float, write, on_message) -> float:
     """A Link's reader on a fresh pty for ``seconds``, fed by ``write(master_fd, stop_event)``
     on a thread of its own; returns the reader thread's CPU seconds (its own clock)."""
@@ -215,7 +202,7 @@ def _run_reader(seconds: float, write, on_message) -> float:
                               daemon=True)
     reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
     try:
-        with _patched(link.Link, _read_loop=timed_loop):
+        with mock.patch.object(link.Link, "_read_loop", timed_loop):
             reader.open()
             writer.start()
             time.sleep(seconds)
@@ -271,7 +258,7 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
             next_s += 0.010
             time.sleep(max(next_s - time.monotonic(), 0.0))
 
-    with _patched(gathering, GATHER_S=gather_s, QUIET_GATHER_S=quiet_s):
+    with mock.patch.multiple(gathering, GATHER_S=gather_s, QUIET_GATHER_S=quiet_s):
         cpu_s = _run_reader(seconds, write_paced, on_message)
     delays_s = [t_s - written_s[t_us] for t_us, t_s in arrived if t_us in written_s]
     return _delay_figures(delays_s, cpu_s, seconds)
@@ -326,9 +313,10 @@ def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) 
                                 (4, 5, 16384))
             os.write(master, framing.encode(attitude, seq := (seq + 1) & 0xFFFF))
 
-    settings = {} if quiet_s is None else {"QUIET_GATHER_S": quiet_s}
-    foresight = {} if predict else {"next_frame_s": lambda self: None}
-    with _patched(gathering, **settings), _patched(gathering.GatherPolicy, **foresight):
+    quiet_s = gathering.QUIET_GATHER_S if quiet_s is None else quiet_s
+    next_frame_s = gathering.GatherPolicy.next_frame_s if predict else lambda self: None
+    with (mock.patch.object(gathering, "QUIET_GATHER_S", quiet_s),
+          mock.patch.object(gathering.GatherPolicy, "next_frame_s", next_frame_s)):
         cpu_s = _run_reader(seconds, write_mix, on_message)
     delays_s = [t_s - written_s[i] for i, t_s in arrived
                 if i in written_s and i > MIX_WARMUP_FRAMES]
@@ -448,8 +436,8 @@ class StallWitness:
         window.event = event
         gc.callbacks.append(on_gc)
         self._on_gc = on_gc
-        self._framing, self._original_feed = framing, original_feed
-        framing.StreamDecoder.feed = feed
+        self._feed_patch = mock.patch.object(framing.StreamDecoder, "feed", feed)
+        self._feed_patch.start()
 
     def _note(self, what: str, start_s: float) -> None:
         end_s = time.monotonic()
@@ -466,7 +454,7 @@ class StallWitness:
         self._recording = False
         if self._on_gc in gc.callbacks:
             gc.callbacks.remove(self._on_gc)
-        self._framing.StreamDecoder.feed = self._original_feed
+        self._feed_patch.stop()
 
     def explain(self, stalls: list[tuple[float, float, float]]) -> list[str]:
         """For each (end, lateness, GUI CPU) stall, the long steps that overlap it."""
