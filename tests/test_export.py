@@ -1,9 +1,17 @@
-"""Export: CSV and NPZ hold exactly the decoded messages; commands matched; bad input, outputs."""
+"""Export: CSV and NPZ hold exactly the decoded messages; commands matched; bad input, outputs.
+
+What ``overwrite`` may replace (an earlier export of ours, nothing else), and that a full disk or
+a failed rename at any point leaves the output's folder exactly as it was.
+"""
 
 from __future__ import annotations
 
+import errno
 import json
 import math
+import os
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -36,6 +44,8 @@ from eyes_of_gui.recording.export_csv import export_csv, read_csv_table
 from eyes_of_gui.recording.export_npz import export_npz, load_npz
 from eyes_of_gui.recording.exporting import ExportError
 from eyes_of_gui.recording.tables import TABLES
+from folder_snapshot import snapshot
+from small_disk import SmallDisk
 
 
 @pytest.fixture(scope="module")
@@ -201,14 +211,280 @@ def test_truncated_recording_exports_up_to_the_cut(tmp_path, recording):
 
 def test_existing_output_is_kept_unless_forced(tmp_path, recording):
     out = tmp_path / "x.npz"
-    out.write_bytes(b"old")
+    export_npz(recording, out)
+    before = out.stat().st_ino
     with pytest.raises(ExportError, match="--force"):
         export_npz(recording, out)
-    assert out.read_bytes() == b"old"
+    assert out.stat().st_ino == before
     export_npz(recording, out, overwrite=True)
-    assert "frames/left" in load_npz(out)
+    assert out.stat().st_ino != before and "frames/left" in load_npz(out)
     with pytest.raises(ExportError, match="does not exist"):
         export_csv(recording, tmp_path / "no" / "such" / "dir")
+
+
+EXPORTS = {"csv": export_csv, "npz": export_npz}
+
+
+def _user_folder(path: Path) -> Path:
+    path.mkdir()
+    (path / "notes.txt").write_text("precious")
+    return path
+
+
+def _foreign_tables(path: Path) -> Path:
+    """A folder that looks like a CSV export but whose recording.json is someone else's."""
+    path.mkdir()
+    (path / "flow.csv").write_text("a,b\n1,2\n")
+    (path / "recording.json").write_text('{"project": "mine"}')
+    return path
+
+
+def _foreign_npz(path: Path) -> Path:
+    """An NPZ with a ``meta/recording_json`` entry that eyes-of-export did not write."""
+    np.savez(path, **{"meta/recording_json": np.array('{"project": "mine"}'),
+                      "flow/t_us": np.arange(3)})
+    return path
+
+
+def _text_file(path: Path) -> Path:
+    path.write_text("precious")
+    return path
+
+
+def _empty_folder(path: Path) -> Path:
+    path.mkdir()
+    return path
+
+
+@pytest.mark.parametrize(("fmt", "make"), [
+    ("csv", _user_folder), ("csv", _foreign_tables), ("csv", _empty_folder), ("csv", _text_file),
+    ("npz", _text_file), ("npz", _foreign_npz), ("npz", _user_folder),
+])
+def test_overwrite_replaces_nothing_but_an_earlier_export(tmp_path, recording, fmt, make):
+    out = make(tmp_path / f"out.{fmt}")
+    before = snapshot(tmp_path)
+    with pytest.raises(ExportError, match=f"is not an earlier {fmt.upper()} export"):
+        EXPORTS[fmt](recording, out, overwrite=True)
+    assert snapshot(tmp_path) == before
+
+
+def test_overwrite_never_replaces_the_recording(tmp_path, recording):
+    source = tmp_path / "rec" / "run.eofrec"
+    source.parent.mkdir()
+    source.write_bytes(recording.read_bytes())
+    (tmp_path / "hard.eofrec").hardlink_to(source)
+    (tmp_path / "soft.npz").symlink_to(source)
+    before = snapshot(tmp_path)
+    for out in (source, tmp_path / "hard.eofrec", tmp_path / "soft.npz",
+                tmp_path / "rec" / ".." / "rec" / "run.eofrec"):
+        with pytest.raises(ExportError, match="is the recording being exported"):
+            export_npz(source, out, overwrite=True)
+    for out in (source.parent, tmp_path, Path(source.anchor)):
+        with pytest.raises(ExportError, match="holds the recording being exported"):
+            export_csv(source, out, overwrite=True)
+    assert snapshot(tmp_path) == before
+
+
+def test_links_are_followed_only_to_an_earlier_export(tmp_path, recording):
+    mine = export_csv(recording, tmp_path / "mine").out
+    user = _user_folder(tmp_path / "user")
+    (tmp_path / "to_user").symlink_to(user)
+    (tmp_path / "to_nothing").symlink_to(tmp_path / "missing")
+    (tmp_path / "to_mine").symlink_to(mine)
+    before = snapshot(tmp_path)
+    with pytest.raises(ExportError, match="is not an earlier CSV export"):
+        export_csv(recording, tmp_path / "to_user", overwrite=True)
+    with pytest.raises(ExportError, match="which does not exist"):
+        export_csv(recording, tmp_path / "to_nothing", overwrite=True)
+    assert snapshot(tmp_path) == before
+    inode = mine.stat().st_ino
+    export_csv(recording, tmp_path / "to_mine", overwrite=True)
+    assert (tmp_path / "to_mine").is_symlink() and mine.stat().st_ino != inode
+    assert snapshot(tmp_path)["mine/flow.csv"] == before["mine/flow.csv"]
+
+
+def _without_marker(meta: dict) -> dict:
+    return {k: v for k, v in meta.items() if k not in ("written_by", "export_format")}
+
+
+def test_exports_written_before_the_marker_are_still_recognised(tmp_path, recording):
+    folder = export_csv(recording, tmp_path / "old_csv").out
+    meta = json.loads((folder / "recording.json").read_text())
+    assert meta["written_by"].startswith("eyes-of-export ") and meta["export_format"] == "csv"
+    (folder / "recording.json").write_text(json.dumps(_without_marker(meta), indent=2))
+    archive = export_npz(recording, tmp_path / "old.npz").out
+    arrays = load_npz(archive)
+    old_meta = _without_marker(json.loads(str(arrays["meta/recording_json"])))
+    arrays["meta/recording_json"] = np.array(json.dumps(old_meta, sort_keys=True))
+    np.savez(archive, **arrays)
+    export_csv(recording, folder, overwrite=True)
+    export_npz(recording, archive, overwrite=True)
+    assert "written_by" in json.loads((folder / "recording.json").read_text())
+    assert "written_by" in json.loads(str(load_npz(archive)["meta/recording_json"]))
+
+
+def test_a_file_named_like_a_partial_export_is_left_alone(tmp_path, recording):
+    (tmp_path / "x.npz.partial").write_text("precious")
+    _user_folder(tmp_path / "x_csv.partial")
+    export_npz(recording, tmp_path / "x.npz")
+    export_csv(recording, tmp_path / "x_csv")
+    assert (tmp_path / "x.npz.partial").read_text() == "precious"
+    assert (tmp_path / "x_csv.partial" / "notes.txt").read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "x.npz", "x.npz.partial", "x_csv", "x_csv.partial"]
+
+
+def test_outputs_naming_no_file_are_refused(tmp_path, recording, monkeypatch):
+    work = _user_folder(tmp_path / "work")
+    monkeypatch.chdir(work)
+    before = snapshot(tmp_path)
+    for out in (Path(), Path(".."), Path(os.curdir)):
+        with pytest.raises(ExportError, match="is not an earlier CSV export"):
+            export_csv(recording, out, overwrite=True)
+        with pytest.raises(ExportError, match="is not an earlier NPZ export"):
+            export_npz(recording, out, overwrite=True)
+    with pytest.raises(ExportError, match="holds the recording"):
+        export_npz(recording, Path("/"), overwrite=True)
+    assert snapshot(tmp_path) == before
+
+
+def _is_table(path: Path) -> bool:
+    return path.suffix == ".csv"
+
+
+def _is_metadata(path: Path) -> bool:
+    return path.name == "recording.json"
+
+
+def _is_spool(path: Path) -> bool:
+    return path.suffix == ".raw"
+
+
+def _is_archive(path: Path) -> bool:
+    return path.suffix not in (".csv", ".json", ".raw")
+
+
+def _in_first(wanted, fits: int):
+    """A disk that fills ``fits`` bytes into the first write to a file ``wanted`` picks."""
+    return lambda disk, out: disk.bytes_before(wanted) + fits
+
+
+def _in_the_npz_metadata(disk: SmallDisk, out: Path) -> int:
+    """A disk that fills while the zip's ``meta/recording_json`` entry is written."""
+    with zipfile.ZipFile(out) as archive:
+        offset = archive.getinfo("meta/recording_json.npy").header_offset
+    return disk.bytes_before(_is_archive) + offset + 60
+
+
+def _at_the_last_byte(disk: SmallDisk, out: Path) -> int:
+    return disk.used - 1
+
+
+FULL_DISK_POINTS = {
+    # where the disk fills: format, the capacity that makes it fill there, the file it fails in
+    "csv tables": ("csv", _in_first(_is_table, 100), _is_table),
+    "csv metadata": ("csv", _in_first(_is_metadata, 10), _is_metadata),
+    "npz spools": ("npz", _in_first(_is_spool, 100), _is_spool),
+    "npz zip": ("npz", _in_first(_is_archive, 3000), _is_archive),
+    "npz metadata": ("npz", _in_the_npz_metadata, _is_archive),
+    "npz last byte": ("npz", _at_the_last_byte, _is_archive),
+}
+
+
+def _capacity(folder: Path, recording: Path, monkeypatch, fmt: str, fill_at) -> int:
+    """The capacity ``fill_at`` picks from a dry run of the same export into ``folder``."""
+    folder.mkdir()
+    dry = SmallDisk()
+    with monkeypatch.context() as patch:
+        dry.install(patch)
+        out = EXPORTS[fmt](recording, folder / f"dry.{fmt}").out
+    return fill_at(dry, out)
+
+
+@pytest.mark.parametrize("replacing", [False, True], ids=["new", "replacing"])
+@pytest.mark.parametrize("point", list(FULL_DISK_POINTS))
+def test_a_full_disk_leaves_the_folder_as_it_was(tmp_path, recording, monkeypatch, point,
+                                                  replacing):
+    fmt, fill_at, failing_file = FULL_DISK_POINTS[point]
+    capacity = _capacity(tmp_path / "dry", recording, monkeypatch, fmt, fill_at)
+    folder = _user_folder(tmp_path / "folder")
+    out = folder / f"run.{fmt}"
+    if replacing:
+        EXPORTS[fmt](recording, out)
+    before = snapshot(folder)
+    disk = SmallDisk(capacity)
+    disk.install(monkeypatch)
+    with pytest.raises(OSError) as failure:
+        EXPORTS[fmt](recording, out, overwrite=replacing)
+    monkeypatch.undo()
+    assert failure.value.errno == errno.ENOSPC
+    assert disk.failures and failing_file(disk.failures[0]), disk.failures
+    assert snapshot(folder) == before
+
+
+@pytest.mark.parametrize("fmt", ["csv", "npz"])
+def test_a_failed_move_into_place_keeps_the_earlier_export(tmp_path, recording, monkeypatch,
+                                                           fmt):
+    out = EXPORTS[fmt](recording, tmp_path / f"run.{fmt}").out
+    before = snapshot(tmp_path)
+    real_rename, real_replace = os.rename, os.replace
+    moves_in: list[str] = []
+
+    def failing(move):
+        def move_or_fail(src, dst, *args, **kwargs):
+            if Path(dst) == out and not moves_in:
+                moves_in.append(str(src))
+                raise OSError(errno.EIO, "Input/output error")
+            return move(src, dst, *args, **kwargs)
+        return move_or_fail
+
+    monkeypatch.setattr(os, "rename", failing(real_rename))
+    monkeypatch.setattr(os, "replace", failing(real_replace))
+    with pytest.raises(OSError, match="Input/output"):
+        EXPORTS[fmt](recording, out, overwrite=True)
+    monkeypatch.undo()
+    assert moves_in and snapshot(tmp_path) == before
+
+
+def test_an_earlier_export_that_cannot_be_put_back_is_kept(tmp_path, recording, monkeypatch):
+    out = export_csv(recording, tmp_path / "run_csv").out
+    before = snapshot(out)
+    real_rename = os.rename
+
+    def rename_away_only(src, dst, *args, **kwargs):
+        if Path(dst) == out:
+            raise OSError(errno.EIO, "Input/output error")
+        return real_rename(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(os, "rename", rename_away_only)
+    monkeypatch.setattr(os, "replace", rename_away_only)
+    with pytest.raises(ExportError, match="could not be put back") as refusal:
+        export_csv(recording, out, overwrite=True)
+    monkeypatch.undo()
+    kept = Path(str(refusal.value).rsplit("it is kept in ", 1)[1])
+    assert kept.parent.parent == tmp_path and snapshot(kept) == before
+    assert not out.exists()
+
+
+def test_the_comparison_csv_replaces_only_an_earlier_one(tmp_path, recording):
+    from eyes_of_gui.recording.analysis import ANALYSIS_CSV, analyse
+    from eyes_of_gui.recording.exporting import write_output
+
+    result = analyse(recording)
+    mine = tmp_path / "cmp.csv"
+    write_output(mine, recording, ANALYSIS_CSV, result.write_csv, overwrite=False)
+    user = _text_file(tmp_path / "notes.csv")
+    before = snapshot(tmp_path)
+    for out, reason in ((user, "is not an earlier comparison CSV"),
+                        (recording, "is the recording"),
+                        (recording.parent, "holds the recording"), (mine, "--force")):
+        with pytest.raises(ExportError, match=reason):
+            write_output(out, recording, ANALYSIS_CSV, result.write_csv,
+                         overwrite=out is not mine)
+    assert snapshot(tmp_path) == before
+    inode = mine.stat().st_ino
+    write_output(mine, recording, ANALYSIS_CSV, result.write_csv, overwrite=True)
+    assert mine.stat().st_ino != inode and snapshot(tmp_path) == before
 
 
 def test_a_failed_export_leaves_nothing_behind(tmp_path, recording, monkeypatch):

@@ -43,6 +43,7 @@ from eyes_of_gui.flow.stereo import FlowVector
 from eyes_of_gui.protocol.messages import FLOW_SCALE, FlowReport, FlowValid, StereoFrame
 from eyes_of_gui.recording.container import RecordingReader
 from eyes_of_gui.recording.decode import MessageStream, Progress
+from eyes_of_gui.recording.exporting import OutputKind
 
 logger = logging.getLogger(__name__)
 
@@ -128,15 +129,56 @@ class FlowComparison:
         return "\n".join(lines)
 
     def write_csv(self, path: str | os.PathLike[str]) -> None:
-        """All columns, one row per report, header with units (``_px`` columns are px)."""
+        """All columns, one row per report, header with units (``_px`` columns are px).
+
+        Writes ``path`` directly: ``eyes-of-export --analyse --out`` goes through
+        ``exporting.write_output(..., ANALYSIS_CSV, result.write_csv)`` instead.
+        """
         names = list(self.columns)
-        header = [n + "_px" if n.startswith(("device_", "pc_", "diff_"))
-                  and not n.endswith("_valid") else n for n in names]
+        header = [_csv_name(n) for n in names]
         with Path(path).open("w", newline="", encoding="utf-8") as file:
             writer = csv.writer(file)
             writer.writerow(header)
             arrays = [self.columns[n].tolist() for n in names]
             writer.writerows(zip(*arrays, strict=True))
+
+
+def _column_names() -> list[str]:
+    """Every column of a ``FlowComparison``, in order."""
+    names = ["frame_id", "reference_frame_id", "t_rx_s", "status"]
+    for name in COMPONENTS:
+        names += [f"device_{name}", f"pc_{name}", f"diff_{name}"]
+    for side in ("left", "right", "fused"):
+        names += [f"device_{side}_valid", f"pc_{side}_valid"]
+    return names
+
+
+def _csv_name(column: str) -> str:
+    """A column's name in the CSV: with ``_px`` when its values are px."""
+    if column.startswith(("device_", "pc_", "diff_")) and not column.endswith("_valid"):
+        return column + "_px"
+    return column
+
+
+CSV_HEADER = ",".join(_csv_name(n) for n in _column_names())
+"""The first line of every comparison CSV: how ``--force`` recognises one."""
+
+
+def analysis_csv_not_ours(path: Path) -> str | None:
+    """Why ``path`` is not a comparison CSV written by us; None when it is one."""
+    if path.is_symlink() or not path.is_file():
+        return "it is not a file"
+    try:
+        with path.open(newline="", encoding="utf-8") as file:
+            first_line = file.readline(len(CSV_HEADER) + 2)
+    except (OSError, ValueError):
+        return "it is not a text file"
+    if first_line.rstrip("\r\n") != CSV_HEADER:
+        return "its first line is not the comparison's header"
+    return None
+
+
+ANALYSIS_CSV = OutputKind("analysis", "comparison CSV", analysis_csv_not_ours)
 
 
 @dataclasses.dataclass
@@ -312,13 +354,8 @@ def _append(
 
 def _finish(rows: dict[str, list], method: str, dref: int, reference: str,
             tolerance_px: float) -> FlowComparison:
-    names = ["frame_id", "reference_frame_id", "t_rx_s", "status"]
-    for name in COMPONENTS:
-        names += [f"device_{name}", f"pc_{name}", f"diff_{name}"]
-    for side in ("left", "right", "fused"):
-        names += [f"device_{side}_valid", f"pc_{side}_valid"]
     columns: dict[str, np.ndarray] = {}
-    for name in names:
+    for name in _column_names():
         values = rows.get(name, [])
         if name in ("frame_id", "reference_frame_id"):
             columns[name] = np.asarray(values, dtype=np.int64)

@@ -2,10 +2,11 @@
 
 Array names are ``<table>/<column>`` (``frames/left``, ``flow/fused_dx_px``, ``attitude/t_us``;
 ``tables.py`` has the schema) plus ``meta/recording_json`` (the header and counts, a 0-d string).
-``np.load`` reads it without pickle. Numeric columns are spooled to raw files beside the output
-while the recording is read, then each becomes one ``.npy`` entry of the zip, copied in blocks:
-memory stays flat whatever the recording's length. Text columns (commands, params, events:
-a few rows) are kept in memory until the end.
+``np.load`` reads it without pickle. ``--force`` replaces only a zip of such entries whose
+metadata says eyes-of-export wrote it (``npz_export_not_ours``). Numeric columns are spooled to
+raw files in the export's workspace while the recording is read, then each becomes one ``.npy``
+entry of the zip, copied in blocks: memory stays flat whatever the recording's length. Text
+columns (commands, params, events: a few rows) are kept in memory until the end.
 
 Runs on the exporting thread.
 """
@@ -15,6 +16,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import re
 import shutil
 import tempfile
 import zipfile
@@ -27,9 +29,10 @@ from eyes_of_gui.recording.container import RecordingReader
 from eyes_of_gui.recording.decode import Progress
 from eyes_of_gui.recording.exporting import (
     ExportSummary,
+    OutputKind,
     default_out,
+    metadata_not_ours,
     open_recording,
-    prepare_out,
     run_export,
 )
 from eyes_of_gui.recording.tables import TABLES, Column, text_width
@@ -42,6 +45,10 @@ ARRAY_FLUSH_ROWS = 256
 """The same for tables with pixel arrays: each buffered row keeps its decoded frame alive."""
 COPY_BLOCK_BYTES = 1 << 20
 META_NAME = "meta/recording_json"
+META_TABLE = "meta"
+ENTRY_NAME = re.compile(r"(?P<table>[a-z_]+)/[A-Za-z0-9_]+\.npy")
+"""The name of every entry an export writes: ``<table>/<column>.npy``."""
+MAX_META_BYTES = 1 << 24
 
 
 class _ColumnSpool:
@@ -111,12 +118,12 @@ class _TableSpool:
 
 
 class NpzSink:
-    """Spools rows beside ``path`` and zips them into ``path`` at ``finish``."""
+    """Spools rows in a folder beside ``path`` and zips them into ``path`` at ``finish``."""
 
     def __init__(self, path: Path, *, compress: bool = False) -> None:
         self.path = path
         self.compression = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
-        self._tmp = Path(tempfile.mkdtemp(prefix=".eyes-of-export-", dir=path.parent))
+        self._tmp = Path(tempfile.mkdtemp(prefix="spools-", dir=path.parent))
         self._tables = {name: _TableSpool(self._tmp, name) for name in TABLES}
 
     def add(self, table: str, row: tuple[Any, ...]) -> None:
@@ -135,15 +142,25 @@ class NpzSink:
             self.abort()
 
     def abort(self) -> None:
-        """Remove the spool files (the caller removes the partial archive)."""
-        self._close_spools()
+        """Remove the spool files, ignoring errors (the caller deletes the archive)."""
+        try:
+            self._close_spools()
+        except OSError as exc:
+            logger.debug("closing the spools after a failed export: %s", exc)
         shutil.rmtree(self._tmp, ignore_errors=True)
 
     def _close_spools(self) -> None:
+        """Close every spool file (their last values reach the disk here), even after a failure."""
+        failure: OSError | None = None
         for table in self._tables.values():
             for spool in table.spools:
                 if spool is not None and not spool.file.closed:
-                    spool.file.close()
+                    try:
+                        spool.file.close()
+                    except OSError as exc:
+                        failure = failure or exc
+        if failure is not None:
+            raise failure
 
     def _write_table(self, archive: zipfile.ZipFile, table: _TableSpool) -> None:
         for i, column in enumerate(table.columns):
@@ -169,6 +186,46 @@ def _write_array(archive: zipfile.ZipFile, name: str, array: np.ndarray) -> None
         np.lib.format.write_array(entry, array, allow_pickle=False)
 
 
+def npz_export_not_ours(path: Path) -> str | None:
+    """Why ``path`` is not an NPZ export written by us; None when it is one."""
+    if path.is_symlink() or not path.is_file():
+        return "it is not a file"
+    try:
+        with zipfile.ZipFile(path) as archive:
+            names = archive.namelist()
+            foreign = [name for name in names if not _is_entry_name(name)]
+            if foreign:
+                return f"it holds {foreign[0]}, which an export does not write"
+            if META_NAME + ".npy" not in names:
+                return f"it has no {META_NAME}"
+            meta = _read_meta(archive)
+    except zipfile.BadZipFile:
+        return "it is not a zip file"
+    except (OSError, EOFError, ValueError, NotImplementedError):
+        return "its entries cannot be read"
+    return metadata_not_ours(meta, "npz")
+
+
+def _is_entry_name(name: str) -> bool:
+    match = ENTRY_NAME.fullmatch(name)
+    return match is not None and match["table"] in (*TABLES, META_TABLE)
+
+
+def _read_meta(archive: zipfile.ZipFile) -> object:
+    """The parsed ``meta/recording_json`` of an archive; None when it is not a JSON string."""
+    info = archive.getinfo(META_NAME + ".npy")
+    if info.file_size > MAX_META_BYTES:
+        return None
+    with archive.open(info) as entry:
+        value = np.lib.format.read_array(entry, allow_pickle=False)
+    if value.shape != () or value.dtype.kind != "U":
+        return None
+    return json.loads(value.item())
+
+
+NPZ_EXPORT = OutputKind("npz", "NPZ export", npz_export_not_ours)
+
+
 def export_npz(
     recording: str | os.PathLike[str] | RecordingReader,
     out: str | os.PathLike[str] | None = None,
@@ -179,13 +236,14 @@ def export_npz(
 ) -> ExportSummary:
     """Write the NPZ (default: ``<recording stem>.npz`` beside it); see the module docstring.
 
-    ``compress`` deflates the arrays (smaller, slower). ``progress`` gets the fraction read
-    (for a progress bar) and may raise to cancel.
+    ``compress`` deflates the arrays (smaller, slower). ``overwrite`` replaces an earlier NPZ
+    export of ours, nothing else (``ExportError``). ``progress`` gets the fraction read (for a
+    progress bar) and may raise to cancel.
     """
     reader = open_recording(recording)
     target = Path(out) if out is not None else default_out(reader.path, ".npz")
-    partial = prepare_out(target, overwrite=overwrite)
-    return run_export(reader, target, partial, lambda p: NpzSink(p, compress=compress), progress)
+    return run_export(reader, target, NPZ_EXPORT, lambda path: NpzSink(path, compress=compress),
+                      overwrite=overwrite, progress=progress)
 
 
 def load_npz(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
