@@ -1,9 +1,17 @@
-"""``eyes-of-export``: formats, analysis, info, clear messages and exit codes."""
+"""``eyes-of-export``: formats, analysis, info, clear messages and exit codes.
+
+``--force`` replaces only an earlier output of ours; a full disk (a real one, made with
+RLIMIT_FSIZE in a child process) leaves the output's folder as it was and says so in one line.
+"""
 
 from __future__ import annotations
 
+import resource
+import shutil
+import signal
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,6 +19,7 @@ import pytest
 from eyes_of_gui.export import EXIT_BAD_RECORDING, EXIT_OK, EXIT_OUTPUT, EXIT_USAGE, main
 from eyes_of_gui.recording import synthetic
 from eyes_of_gui.recording.export_npz import load_npz
+from folder_snapshot import snapshot
 
 
 @pytest.fixture(scope="module")
@@ -76,3 +85,122 @@ def test_runs_as_a_module(recording):
     )
     assert result.returncode == EXIT_OK, result.stderr
     assert "StereoFrame" in result.stdout
+
+
+def _own_copy(recording: Path, folder: Path) -> Path:
+    """A copy of the recording that a test may aim --out at without harming the others."""
+    folder.mkdir()
+    copy = folder / recording.name
+    shutil.copyfile(recording, copy)
+    return copy
+
+
+def _user_folder(path: Path) -> Path:
+    path.mkdir()
+    (path / "notes.txt").write_text("precious")
+    return path
+
+
+def _one_line(text: str) -> str:
+    assert text.count("\n") == 1 and text.endswith("\n") and "Traceback" not in text, text
+    return text
+
+
+def test_force_replaces_only_an_earlier_export(tmp_path, recording, capsys):
+    source = _own_copy(recording, tmp_path / "rec")
+    keep = _user_folder(tmp_path / "keep")
+    before = snapshot(tmp_path)
+    for args, reason in (
+        (["--to", "csv", "--out", str(keep)], "is not an earlier CSV export"),
+        (["--to", "npz", "--out", str(keep / "notes.txt")], "is not an earlier NPZ export"),
+        (["--to", "npz", "--out", str(source)], "is the recording being exported"),
+        (["--to", "csv", "--out", str(source.parent)], "holds the recording being exported"),
+        (["--to", "csv", "--out", str(tmp_path)], "holds the recording being exported"),
+    ):
+        assert main([str(source), *args, "--force"]) == EXIT_OUTPUT, args
+        assert reason in _one_line(capsys.readouterr().err)
+    assert snapshot(tmp_path) == before
+    earlier = tmp_path / "run_csv"
+    assert main([str(source), "--to", "csv", "--out", str(earlier)]) == EXIT_OK
+    inode = earlier.stat().st_ino
+    assert main([str(source), "--to", "csv", "--out", str(earlier), "--force"]) == EXIT_OK
+    assert earlier.stat().st_ino != inode
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep", "rec", "run_csv"]
+
+
+@pytest.mark.parametrize("output", [(out, fmt) for out in (".", "..", "/", "")
+                                    for fmt in ("csv", "npz")], ids=repr)
+def test_outputs_naming_no_file_are_one_line_errors(tmp_path, recording, capsys, monkeypatch,
+                                                    output):
+    out, fmt = output
+    work = _user_folder(tmp_path / "a")
+    monkeypatch.chdir(_user_folder(work / "b"))
+    before = snapshot(tmp_path)
+    code = main([str(recording), "--to", fmt, "--out", out, "--force"])
+    assert code == (EXIT_USAGE if out == "" else EXIT_OUTPUT)
+    _one_line(capsys.readouterr().err)
+    assert snapshot(tmp_path) == before
+
+
+def test_analyse_force_replaces_only_an_earlier_comparison(tmp_path, recording, capsys):
+    source = _own_copy(recording, tmp_path / "rec")
+    notes = tmp_path / "notes.csv"
+    notes.write_text("my,own\n1,2\n")
+    mine = tmp_path / "cmp.csv"
+    assert main([str(source), "--analyse", "--out", str(mine)]) == EXIT_OK
+    capsys.readouterr()
+    before = snapshot(tmp_path)
+    for out, reason in ((notes, "is not an earlier comparison CSV"),
+                        (source, "is the recording being exported"),
+                        (tmp_path, "holds the recording being exported")):
+        assert main([str(source), "--analyse", "--out", str(out), "--force"]) == EXIT_OUTPUT
+        assert reason in _one_line(capsys.readouterr().err)
+    assert main([str(source), "--analyse", "--out", str(mine)]) == EXIT_OUTPUT
+    assert "--force" in _one_line(capsys.readouterr().err)
+    assert snapshot(tmp_path) == before
+    inode = mine.stat().st_ino
+    assert main([str(source), "--analyse", "--out", str(mine), "--force"]) == EXIT_OK
+    assert mine.stat().st_ino != inode and snapshot(tmp_path) == before
+
+
+def test_help_says_what_force_may_replace(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "replace an earlier export (or --analyse CSV) of ours" in text
+    assert "the recording itself, is never replaced" in text
+
+
+def _files_at_most(limit: int):
+    """A child's preexec_fn: files can't grow past ``limit`` bytes, and writes then fail EFBIG."""
+    def limit_file_size() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+    return limit_file_size
+
+
+FULL_DISK_CASES = {
+    # name: (arguments before --out, output name, file size limit, an earlier output there)
+    "csv, a table over 6 kB": (["--to", "csv"], "run_csv", 6_000, False),
+    "csv, a table over 16 kB, replacing": (["--to", "csv"], "run_csv", 16_000, True),
+    "npz, a spool over 4 kB": (["--to", "npz"], "run.npz", 4_000, False),
+    "npz, the zip over 20 kB, replacing": (["--to", "npz"], "run.npz", 20_000, True),
+    "comparison csv over 2 kB, replacing": (["--analyse", "-q"], "cmp.csv", 2_000, True),
+}
+
+
+@pytest.mark.parametrize("case", list(FULL_DISK_CASES))
+def test_a_full_disk_leaves_the_folder_as_it_was(tmp_path, recording, case):
+    args, name, limit, replacing = FULL_DISK_CASES[case]
+    folder = _user_folder(tmp_path / "folder")
+    out = folder / name
+    if replacing:
+        assert main([str(recording), *args, "--out", str(out)]) == EXIT_OK
+    before = snapshot(folder)
+    command = [sys.executable, "-m", "eyes_of_gui.export", str(recording), *args, "--out",
+               str(out), *(["--force"] if replacing else [])]
+    result = subprocess.run(command, capture_output=True, text=True, check=False,
+                            preexec_fn=_files_at_most(limit))
+    assert result.returncode == EXIT_OUTPUT, result.stderr
+    assert _one_line(result.stderr) == f"eyes-of-export: cannot write {out}: File too large\n"
+    assert snapshot(folder) == before

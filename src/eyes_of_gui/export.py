@@ -9,6 +9,9 @@
 Exit status: 0 done (notes about a cut-off or damaged recording go to stderr), 1 the file is
 not a readable recording, 2 bad arguments, 3 the output could not be written.
 
+``--force`` replaces only an earlier output of ours of the same kind (``recording.exporting``);
+anything else at ``--out``, and the recording itself, is refused in one line (exit 3).
+
 Runs on the main thread of its own process; the work is in ``eyes_of_gui.recording``.
 """
 
@@ -17,15 +20,16 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from eyes_of_gui import __version__
-from eyes_of_gui.recording.analysis import ANALYSIS_METHODS, REFERENCES, analyse
+from eyes_of_gui.recording.analysis import ANALYSIS_CSV, ANALYSIS_METHODS, REFERENCES, analyse
 from eyes_of_gui.recording.container import RecordingFormatError, RecordingReader
 from eyes_of_gui.recording.decode import MessageStream
 from eyes_of_gui.recording.export_csv import export_csv
 from eyes_of_gui.recording.export_npz import export_npz
-from eyes_of_gui.recording.exporting import ExportError
+from eyes_of_gui.recording.exporting import ExportError, check_out, default_out, write_output
 
 logger = logging.getLogger(__name__)
 
@@ -50,10 +54,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="recompute the flow from the recorded frames and compare")
     action.add_argument("--info", action="store_true",
                         help="print the header and a count of what the recording holds")
-    parser.add_argument("--out", type=Path,
+    parser.add_argument("--out",
                         help="output: a folder for csv (default <name>_csv), a file for npz "
                         "(default <name>.npz), a CSV of every row for --analyse")
-    parser.add_argument("--force", action="store_true", help="replace an existing output")
+    parser.add_argument("--force", action="store_true",
+                        help="replace an earlier export (or --analyse CSV) of ours at --out; "
+                        "anything else there, and the recording itself, is never replaced")
     parser.add_argument("--compress", action="store_true", help="deflate the NPZ arrays")
     parser.add_argument("--method", default="paper", choices=ANALYSIS_METHODS,
                         help="flow algorithm for --analyse: paper or refined (float), fixed "
@@ -76,6 +82,10 @@ def main(argv: list[str] | None = None) -> int:
         level=logging.ERROR if options.quiet else logging.WARNING,
         format="eyes-of-export: %(message)s",
     )
+    if options.out == "":
+        sys.stderr.write("eyes-of-export: --out is empty; name a file or folder\n")
+        return EXIT_USAGE
+    options.out = Path(options.out) if options.out is not None else None
     try:
         reader = RecordingReader(options.recording)
     except RecordingFormatError as exc:
@@ -102,7 +112,7 @@ def _export(reader: RecordingReader, options: argparse.Namespace) -> int:
         sys.stderr.write(f"eyes-of-export: {exc}\n")
         return EXIT_OUTPUT
     except OSError as exc:
-        target = exc.filename or options.out or "the output"
+        target = options.out or default_out(reader.path, "_csv" if options.to == "csv" else ".npz")
         sys.stderr.write(f"eyes-of-export: cannot write {target}: {exc.strerror or exc}\n")
         return EXIT_OUTPUT
     first, *notes = summary.describe().splitlines()
@@ -117,6 +127,12 @@ def _analyse(reader: RecordingReader, options: argparse.Namespace) -> int:
     if options.dref < 1:
         sys.stderr.write("eyes-of-export: --dref must be at least 1\n")
         return EXIT_USAGE
+    if options.out is not None:
+        try:  # before the analysis, which takes a while
+            check_out(options.out, reader.path, ANALYSIS_CSV, overwrite=options.force)
+        except ExportError as exc:
+            sys.stderr.write(f"eyes-of-export: {exc}\n")
+            return EXIT_OUTPUT
     try:
         result = analyse(reader, method=options.method, dref=options.dref,
                          reference=options.reference)
@@ -129,14 +145,21 @@ def _analyse(reader: RecordingReader, options: argparse.Namespace) -> int:
         sys.stderr.write("eyes-of-export: note: the recording was cut off; analysed up to the "
                          "cut\n")
     if options.out is not None:
-        if options.out.exists() and not options.force:
-            sys.stderr.write(f"eyes-of-export: {options.out} already exists; pass --force\n")
-            return EXIT_OUTPUT
-        try:
-            result.write_csv(options.out)
-        except OSError as exc:
-            sys.stderr.write(f"eyes-of-export: cannot write {options.out}: {exc.strerror}\n")
-            return EXIT_OUTPUT
+        return _write_comparison(result.write_csv, reader, options)
+    return EXIT_OK
+
+
+def _write_comparison(write_csv: Callable[[Path], None], reader: RecordingReader,
+                      options: argparse.Namespace) -> int:
+    """``--analyse --out``: the comparison CSV, replacing only an earlier one with --force."""
+    try:
+        write_output(options.out, reader.path, ANALYSIS_CSV, write_csv, overwrite=options.force)
+    except ExportError as exc:
+        sys.stderr.write(f"eyes-of-export: {exc}\n")
+        return EXIT_OUTPUT
+    except OSError as exc:
+        sys.stderr.write(f"eyes-of-export: cannot write {options.out}: {exc.strerror or exc}\n")
+        return EXIT_OUTPUT
     return EXIT_OK
 
 
