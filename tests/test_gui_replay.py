@@ -12,6 +12,7 @@ import threading
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings
+from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
 from eyes_of_gui.app import export_control
@@ -22,8 +23,9 @@ from eyes_of_gui.protocol.link import Link
 from eyes_of_gui.protocol.messages import FlowReport, SetReference, Start, StereoFrame
 from eyes_of_gui.protocol.transports import open_transport
 from eyes_of_gui.recording import Recorder, RecordingTransport
-from eyes_of_gui.recording.export_csv import read_csv_table
+from eyes_of_gui.recording.export_csv import export_csv, read_csv_table
 from eyes_of_gui.recording.export_npz import load_npz
+from folder_snapshot import snapshot
 
 EMULATOR = "emulator://?seed=5&timing=fast&fps=60&scene=walker"
 REPORTS = 40
@@ -388,6 +390,73 @@ def test_export_can_be_cancelled_leaving_nothing(qtbot, settings, recording, tmp
     assert window.exporter.message_box.text().startswith("Export of session.eofrec cancelled")
     assert not out.exists()
     assert not list(tmp_path.glob("*.partial"))
+
+
+def _answer_export_dialogs(monkeypatch, recording, out, replace):
+    """File > Export's dialogs answered: ``recording``, CSV, ``out``; the questions asked."""
+    asked: list[str] = []
+
+    class Files(QFileDialog):
+        @staticmethod
+        def getOpenFileName(*args, **kwargs):
+            return str(recording), ""
+
+        @staticmethod
+        def getSaveFileName(*args, **kwargs):
+            return str(out), ""
+
+    class Formats(QInputDialog):
+        @staticmethod
+        def getItem(*args, **kwargs):
+            return export_control.FORMATS["csv"], True
+
+    class Boxes(QMessageBox):
+        @staticmethod
+        def question(parent, title, text, *args, **kwargs):
+            asked.append(text)
+            return QMessageBox.StandardButton.Yes if replace else QMessageBox.StandardButton.No
+
+    monkeypatch.setattr(export_control, "QFileDialog", Files)
+    monkeypatch.setattr(export_control, "QInputDialog", Formats)
+    monkeypatch.setattr(export_control, "QMessageBox", Boxes)
+    return asked
+
+
+def test_file_export_refuses_a_folder_that_is_not_an_export(qtbot, settings, recording,
+                                                            tmp_path, monkeypatch):
+    path, _ = recording
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("precious")
+    before = snapshot(folder)
+    window = MainWindow(WindowOptions(demo=False), settings=settings)
+    qtbot.addWidget(window)
+    asked = _answer_export_dialogs(monkeypatch, path, folder, replace=True)
+    window.exporter.ask_export()
+    qtbot.waitUntil(lambda: not window.exporter.running, timeout=20_000)
+    assert snapshot(folder) == before and asked == []
+    text = window.exporter.message_box.text()
+    assert "is not an earlier CSV export (it holds notes.txt" in text and "\n" not in text
+
+
+def test_file_export_asks_before_replacing_an_earlier_export(qtbot, settings, recording,
+                                                             tmp_path, monkeypatch):
+    path, _ = recording
+    (tmp_path / "exports").mkdir()
+    out = export_csv(path, tmp_path / "exports" / "session_csv").out
+    inode = out.stat().st_ino
+    window = MainWindow(WindowOptions(demo=False), settings=settings)
+    qtbot.addWidget(window)
+    asked = _answer_export_dialogs(monkeypatch, path, out, replace=False)
+    window.exporter.ask_export()
+    qtbot.waitUntil(lambda: not window.exporter.running, timeout=20_000)
+    assert asked == ["session_csv is an earlier export. Replace it?"]
+    assert out.stat().st_ino == inode
+    asked = _answer_export_dialogs(monkeypatch, path, out, replace=True)
+    with qtbot.waitSignal(window.exporter.finished, timeout=20_000):
+        window.exporter.ask_export()
+    assert len(asked) == 1 and out.stat().st_ino != inode
+    assert [p.name for p in out.parent.iterdir()] == ["session_csv"]
 
 
 def test_analysis_panel_compares_the_flow(qtbot, settings, recording):

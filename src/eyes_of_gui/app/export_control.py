@@ -1,15 +1,19 @@
 """File > Export…: a recording to CSV tables or an NPZ file, on a worker thread (GUI thread).
 
 The export is ``recording.export_csv``/``export_npz``, which stream the file (constant memory)
-and build the output under a ``.partial`` name; here it runs on the ``eyes-of-export`` thread
-behind a progress dialog whose Cancel stops it leaving nothing behind. The open recording is
-exported, or, outside replay mode, one the user chooses. The summary (rows per table, and notes
-about a cut-off or damaged recording) is shown when it is done.
+and build the output in a workspace of their own beside it; here it runs on the
+``eyes-of-export`` thread behind a progress dialog whose Cancel stops it leaving the folder as
+it was. The open recording is exported, or, outside replay mode, one the user chooses. An
+existing output is replaced only when it is an earlier export of ours and the user agrees;
+anything else is refused with its one-line reason. The summary (rows per table, and notes about
+a cut-off or damaged recording) is shown when it is done.
 """
 
 from __future__ import annotations
 
 import logging
+import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -18,9 +22,15 @@ from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressD
 
 from eyes_of_gui.app.recording_control import FILE_FILTER, remembered_folder
 from eyes_of_gui.app.recording_job import RecordingJob
-from eyes_of_gui.recording.export_csv import export_csv
-from eyes_of_gui.recording.export_npz import export_npz
-from eyes_of_gui.recording.exporting import ExportSummary, default_out
+from eyes_of_gui.recording.export_csv import CSV_EXPORT, export_csv
+from eyes_of_gui.recording.export_npz import NPZ_EXPORT, export_npz
+from eyes_of_gui.recording.exporting import (
+    ExportError,
+    ExportSummary,
+    OutputKind,
+    check_out,
+    default_out,
+)
 
 if TYPE_CHECKING:
     from eyes_of_gui.app.main_window import MainWindow
@@ -32,6 +42,7 @@ FORMATS = {
     "csv": "CSV: a folder with one table per file (frames, flow, attitude, status, commands…)",
     "npz": "NPZ: one NumPy file, frames as (N, 18, 18) arrays",
 }
+KINDS: dict[str, OutputKind] = {"csv": CSV_EXPORT, "npz": NPZ_EXPORT}
 
 
 class ExportControl(QObject):
@@ -73,9 +84,34 @@ class ExportControl(QObject):
         out, _ = QFileDialog.getSaveFileName(
             w, "Export to", str(default),
             "CSV folder (*)" if fmt == "csv" else "NumPy archives (*.npz)",
+            options=QFileDialog.Option.DontConfirmOverwrite,  # export_to asks, and only for ours
         )
         if out:
-            self.start_export(recording, fmt, Path(out), overwrite=Path(out).exists())
+            self.export_to(recording, fmt, Path(out))
+
+    def export_to(self, recording: Path, fmt: str, out: Path) -> bool:
+        """Start exporting to ``out`` once that loses nothing; False when refused or declined.
+
+        An existing ``out`` is replaced only if it is an earlier export of ours and the user
+        says yes; anything else is refused with its one-line reason.
+        """
+        try:
+            check_out(out, recording, KINDS[fmt], overwrite=True)
+        except ExportError as exc:
+            self._show(f"Not exported: {exc}", error=True)
+            return False
+        replacing = os.path.lexists(out)
+        if replacing and not self._agrees_to_replace(out):
+            return False
+        return self.start_export(recording, fmt, out, overwrite=replacing)
+
+    def _agrees_to_replace(self, out: Path) -> bool:
+        answer = QMessageBox.question(
+            self.window, "Export", f"{out.name} is an earlier export. Replace it?",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+            QMessageBox.StandardButton.No,
+        )
+        return answer == QMessageBox.StandardButton.Yes
 
     def start_export(
         self, recording: Path, fmt: str, out: Path | None = None, *, overwrite: bool = False
@@ -86,10 +122,9 @@ class ExportControl(QObject):
             return False
         if fmt not in FORMATS:
             raise ValueError(f"format must be one of {tuple(FORMATS)}, got {fmt!r}")
-        export = export_csv if fmt == "csv" else export_npz
         job = RecordingJob(
             THREAD_NAME,
-            lambda progress: export(recording, out, overwrite=overwrite, progress=progress),
+            lambda progress: _run_export(fmt, recording, out, overwrite, progress),
             self,
         )
         dialog = QProgressDialog(f"Exporting {recording.name} to {fmt.upper()}…", "Cancel", 0,
@@ -142,16 +177,42 @@ class ExportControl(QObject):
         if dialog is not None:
             dialog.close()
             dialog.deleteLater()
+        if show:
+            self._show(text, error=error)
+        else:
+            self._tell(text, error=error)
+
+    def _show(self, text: str, *, error: bool) -> None:
+        """``text`` in the status bar and in a message box (GUI thread)."""
+        self._tell(text, error=error)
+        box = QMessageBox(
+            QMessageBox.Icon.Warning if error else QMessageBox.Icon.Information,
+            "Export", text, QMessageBox.StandardButton.Ok, self.window,
+        )
+        box.setObjectName("exportMessage")
+        self.message_box = box
+        box.open()
+
+    def _tell(self, text: str, *, error: bool) -> None:
+        """``text``'s first line in the status bar; an error is logged and signalled too."""
         first_line = text.splitlines()[0] if text else ""
         self.window.statusBar().showMessage(first_line, 10000)
         if error:
             logger.error("%s", text)
             self.failed.emit(text)
-        if show:
-            box = QMessageBox(
-                QMessageBox.Icon.Warning if error else QMessageBox.Icon.Information,
-                "Export", text, QMessageBox.StandardButton.Ok, self.window,
-            )
-            box.setObjectName("exportMessage")
-            self.message_box = box
-            box.open()
+
+
+def _run_export(
+    fmt: str,
+    recording: Path,
+    out: Path | None,
+    overwrite: bool,
+    progress: Callable[[float], None],
+) -> ExportSummary:
+    """The job's body (``eyes-of-export`` thread): a write error names the output, not a temp."""
+    export = export_csv if fmt == "csv" else export_npz
+    try:
+        return export(recording, out, overwrite=overwrite, progress=progress)
+    except OSError as exc:
+        target = out or default_out(recording, "_csv" if fmt == "csv" else ".npz")
+        raise ExportError(f"cannot write {target}: {exc.strerror or exc}") from exc
