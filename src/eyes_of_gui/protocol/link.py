@@ -3,7 +3,9 @@
 Threads. The reader thread (``eyes-of-link-reader``) reads the transport with a short timeout,
 decodes, matches ACK/NAK to pending commands, retransmits commands whose ACK is overdue, and hands
 every message to ``on_message``; a port error ends it and is reported once through ``on_lost``.
-After a small read it lets bytes gather before reading again (``gathering.py`` says how long).
+Each read takes whatever has arrived, on any pyserial transport (``reading.py``: ``in_waiting``
+is not taken as a count where it may not be one); after a small read it lets bytes gather before
+reading again (``gathering.py`` says how long).
 Both callbacks run on the reader thread and must not block (a GUI wraps them in Qt signals).
 ``send`` may be called from any thread: it writes the frame under a lock and returns a future.
 ``open``, ``close`` and ``reopen`` belong to the thread that owns the link (the GUI thread).
@@ -45,6 +47,12 @@ from eyes_of_gui.protocol.messages import (
     StereoFrame,
 )
 from eyes_of_gui.protocol.ports import PortInfo, find_port, find_same_device
+from eyes_of_gui.protocol.reading import (
+    Drain,
+    drain_at_zero_timeout,
+    drain_for,
+    read_available,
+)
 from eyes_of_gui.protocol.transports import (
     DEFAULT_BAUDRATE,
     DEFAULT_TIMEOUT_S,
@@ -57,7 +65,6 @@ logger = logging.getLogger(__name__)
 Outcome = Literal["ack", "nak", "timeout", "closed"]
 
 READER_THREAD_NAME = "eyes-of-link-reader"
-READ_CHUNK = 4096
 WRITE_TIMEOUT_S = 0.5
 """A write that can't complete in this time means the port is wedged (reported as loss)."""
 
@@ -155,6 +162,8 @@ class Link:
         else:
             self._url = None
             self._transport = url_or_transport
+        self._drain: Drain | None = None
+        """How the reader takes what has arrived; chosen from the port itself, under any tap."""
         self._baudrate = baudrate
         self._wrap_transport = wrap_transport
         self._on_message = on_message
@@ -232,18 +241,22 @@ class Link:
             raise RuntimeError(f"{self.name} is already open")
         if self._transport is None:
             assert self._url is not None
-            self._transport = open_transport(self._url, self._baudrate, self._read_timeout_s)
-            if self._wrap_transport is not None:
-                self._transport = self._wrap_transport(self._transport)
-        elif not self._transport.is_open:
-            try:
-                self._transport.open()
-            except (OSError, ValueError) as exc:
-                raise PortOpenError(self.name, PortProblem.OTHER, f"cannot open {self.name}: "
-                                    f"{exc}") from exc
+            port = open_transport(self._url, self._baudrate, self._read_timeout_s)
+            self._drain = drain_for(port)
+            self._transport = port if self._wrap_transport is None else self._wrap_transport(port)
+        else:
+            if self._drain is None:
+                self._drain = drain_for(self._transport)
+            if not self._transport.is_open:
+                try:
+                    self._transport.open()
+                except (OSError, ValueError) as exc:
+                    raise PortOpenError(self.name, PortProblem.OTHER,
+                                        f"cannot open {self.name}: {exc}") from exc
         transport = self._transport
-        transport.timeout = self._read_timeout_s
-        transport.write_timeout = WRITE_TIMEOUT_S
+        if transport.timeout != self._read_timeout_s:
+            transport.timeout = self._read_timeout_s
+        self._set_write_timeout(transport)
         transport.reset_input_buffer()
         if self._url is not None and url_scheme(self._url) is None:
             self._port_info = find_port(self._url) or self._port_info
@@ -379,6 +392,17 @@ class Link:
         )
         return reply
 
+    def _set_write_timeout(self, transport: serial.SerialBase) -> None:
+        """Bound every write by ``WRITE_TIMEOUT_S`` where the transport can (opening thread).
+
+        pyserial's rfc2217 client refuses any write timeout: there writes are unbounded.
+        """
+        try:
+            transport.write_timeout = WRITE_TIMEOUT_S
+        except NotImplementedError:
+            logger.debug("%s: no write timeout on this transport", self.name)
+            transport.write_timeout = None
+
     def _write(self, frame: bytes) -> None:
         transport = self._transport
         if transport is None:
@@ -394,17 +418,12 @@ class Link:
 
     def _read_loop(self, transport: serial.SerialBase) -> None:
         stop, nudge = self._stop, self._nudge
+        drain = self._drain or drain_at_zero_timeout
         decoder, gathering = self._decoder, self._gathering
         feed = decoder.feed
         while not stop.is_set():
             try:
-                data = transport.read(transport.in_waiting or 1)
-                if len(data) == 1:
-                    # A blocking read returns the first byte alone; the rest of a message
-                    # written in one piece is already waiting (one wake-up, not two).
-                    rest = transport.in_waiting
-                    if rest:
-                        data += transport.read(rest)
+                data = read_available(transport, drain)
             except Exception as exc:
                 if stop.is_set():
                     break

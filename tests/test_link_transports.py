@@ -1,0 +1,548 @@
+"""The Link over a pseudo-terminal, a TCP socket and RFC 2217, with a small device written here.
+
+The same device logic is served three ways: on a pty pair (the link opens the slave by path,
+exactly like /dev/ttyACM0), on a TCP socket (``socket://127.0.0.1:port``) and on a TCP socket
+speaking telnet with the COM-PORT option (``rfc2217://127.0.0.1:port``, negotiated by pyserial's
+``PortManager``). The device answers commands as docs/protocol.md says (HELLO_REPLY then ACK,
+duplicates of a retransmitted seq answered without acting again) and can drop frames, stream or
+hang up. USB re-enumeration (same VID/PID/serial at a new path) is a pty matter only.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import queue
+import select
+import socket
+import sys
+import threading
+import tty
+from collections.abc import Iterator
+
+import pytest
+import serial
+import serial.rfc2217
+
+from eyes_of_gui.protocol import framing, gathering
+from eyes_of_gui.protocol import link as link_module
+from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.protocol.link import Link, RetryPolicy
+from eyes_of_gui.protocol.ports import PortInfo
+from eyes_of_gui.sim.config import EmulatorConfig
+from eyes_of_gui.sim.server import serve_tcp
+from message_factories import stereo_frame
+
+pytestmark = [
+    pytest.mark.skipif(sys.platform == "win32", reason="needs os.openpty"),
+    # pyserial 3.5's rfc2217 client still calls Thread.setDaemon and Thread.setName.
+    pytest.mark.filterwarnings("ignore:set(Daemon|Name)\\(\\) is deprecated:DeprecationWarning"),
+]
+
+WAIT_S = 5.0
+HELLO_REPLY = m.HelloReply(1, 0, "0.9.1", 18, 18, 6, 2, 0x7F, 1024, "pty device")
+TRANSPORTS = ("pty", "socket", "rfc2217")
+
+
+class PtyChannel:
+    """The master side of a pty pair; the link opens the slave by its path."""
+
+    def __init__(self) -> None:
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        self.url = os.ttyname(self._slave)
+
+    def release(self) -> None:
+        """Close our slave fd once the link has the port open (it keeps its own)."""
+        if self._slave >= 0:
+            os.close(self._slave)
+            self._slave = -1
+
+    def receive(self, timeout_s: float) -> bytes:
+        ready, _, _ = select.select([self.master], [], [], timeout_s)
+        if not ready:
+            return b""
+        try:
+            return os.read(self.master, 4096)
+        except OSError:
+            # EIO while no slave fd is open: the host closed the port; wait for it.
+            select.select([], [], [], timeout_s)
+            return b""
+
+    def send(self, data: bytes) -> None:
+        os.write(self.master, data)
+
+    def close(self) -> None:
+        os.close(self.master)
+        self.release()
+
+
+class SocketChannel:
+    """A TCP server for one client at a time; the link opens ``socket://127.0.0.1:port``."""
+
+    scheme = "socket"
+
+    def __init__(self) -> None:
+        self._listener = socket.create_server(("127.0.0.1", 0))
+        self.url = f"{self.scheme}://127.0.0.1:{self._listener.getsockname()[1]}"
+        self._client: socket.socket | None = None
+        self._accepted = threading.Event()
+        self._send_lock = threading.Lock()
+
+    def release(self) -> None:
+        """Nothing to let go of: the link's connection is accepted by the device thread."""
+
+    def receive(self, timeout_s: float) -> bytes:
+        client = self._client
+        if client is None:
+            ready, _, _ = select.select([self._listener], [], [], timeout_s)
+            if ready:
+                client, _ = self._listener.accept()
+                client.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+                self._client = client
+                self.connected(client)
+                self._accepted.set()
+            return b""
+        ready, _, _ = select.select([client], [], [], timeout_s)
+        if not ready:
+            return b""
+        try:
+            data = client.recv(4096)
+        except OSError:
+            data = b""
+        if not data:
+            self._client = None
+            client.close()
+            return b""
+        return self.unwrap(data)
+
+    def send(self, data: bytes) -> None:
+        """Send to the client, waiting for the first one to connect; once it has gone, bytes
+        are dropped, like a device's on an unplugged cable."""
+        assert self._accepted.wait(WAIT_S), f"no client connected to {self.url}"
+        self.write(self.wrap(data))
+
+    def write(self, data: bytes) -> None:
+        """Wire bytes to the client as they are (thread-safe); dropped when it has gone."""
+        client = self._client
+        if client is None:
+            return
+        with self._send_lock, contextlib.suppress(OSError):
+            client.sendall(data)
+
+    def close(self) -> None:
+        client, self._client = self._client, None
+        if client is not None:
+            client.close()
+        self._listener.close()
+
+    def connected(self, client: socket.socket) -> None:
+        """A client was accepted (device thread)."""
+
+    def wrap(self, data: bytes) -> bytes:
+        """Device bytes as they go on the wire."""
+        return data
+
+    def unwrap(self, data: bytes) -> bytes:
+        """Wire bytes as the device sees them."""
+        return data
+
+
+class Rfc2217Channel(SocketChannel):
+    """RFC 2217 over TCP: telnet and COM-PORT negotiation by pyserial's ``PortManager``, whose
+    settings land on a ``loop://`` port; device bytes are escaped, host bytes filtered."""
+
+    scheme = "rfc2217"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._settings = serial.serial_for_url("loop://")
+        self._manager: serial.rfc2217.PortManager | None = None
+
+    def connected(self, client: socket.socket) -> None:
+        """Start the telnet negotiation; the manager answers through ``write``."""
+        self._manager = serial.rfc2217.PortManager(self._settings, self)
+
+    def wrap(self, data: bytes) -> bytes:
+        assert self._manager is not None
+        return b"".join(self._manager.escape(data))
+
+    def unwrap(self, data: bytes) -> bytes:
+        assert self._manager is not None
+        return b"".join(self._manager.filter(data))
+
+    def close(self) -> None:
+        super().close()
+        self._settings.close()
+
+
+CHANNELS = {"pty": PtyChannel, "socket": SocketChannel, "rfc2217": Rfc2217Channel}
+
+
+class TestDevice:
+    """The device side of one channel, run by a thread named eyes-of-test-device."""
+
+    __test__ = False
+
+    def __init__(self, channel: PtyChannel | SocketChannel) -> None:
+        self.channel = channel
+        self.url = channel.url
+        self.decoder = framing.StreamDecoder()
+        self.commands: list[tuple[int, int, m.Message]] = []
+        self.executed: list[m.Message] = []
+        self.drop_next: set[int] = set()
+        """Command type ids whose next transmission is ignored (a lost frame)."""
+        self.streaming = threading.Event()
+        self._stop = threading.Event()
+        self._seq = 0
+        self._last: tuple[int, list[m.Message]] | None = None
+        self._write_lock = threading.Lock()
+        self._changed = threading.Condition()
+        self._thread = threading.Thread(target=self._run, name="eyes-of-test-device")
+        self._thread.start()
+
+    @property
+    def stopped(self) -> bool:
+        return self._stop.is_set()
+
+    def release_slave(self) -> None:
+        """Let go of what the device holds of the link's end once the link has it open."""
+        self.channel.release()
+
+    def write(self, message: m.Message) -> None:
+        with self._write_lock:
+            self.channel.send(framing.encode(message, self._seq))
+            self._seq = (self._seq + 1) & 0xFFFF
+
+    def wait_commands(self, count: int) -> list[tuple[int, int, m.Message]]:
+        with self._changed:
+            assert self._changed.wait_for(lambda: len(self.commands) >= count, WAIT_S)
+            return list(self.commands)
+
+    def hang_up(self) -> None:
+        """Stop the device and close its end: the link sees the line drop."""
+        self._stop.set()
+        self._thread.join(WAIT_S)
+        self.channel.close()
+
+    def _run(self) -> None:
+        frame_id = 0
+        while not self._stop.is_set():
+            data = self.channel.receive(0.01)
+            for decoded in self.decoder.feed(data):
+                self._handle(decoded)
+            if self.streaming.is_set():
+                frame_id += 1
+                self.write(m.Attitude(frame_id * 10_000, 1.0, 0.0, 0.0, 0.0, 0, 0, frame_id,
+                                      (0, 0, 0), (0, 0, 16384)))
+
+    def _handle(self, decoded: framing.Decoded) -> None:
+        command = decoded.message
+        with self._changed:
+            self.commands.append((decoded.seq, decoded.flags, command))
+            self._changed.notify_all()
+        if command.TYPE_ID in self.drop_next:
+            self.drop_next.discard(command.TYPE_ID)
+            return
+        retransmit = decoded.flags & framing.FLAG_RETRANSMIT
+        if retransmit and self._last is not None and self._last[0] == decoded.seq:
+            answers = self._last[1]
+        else:
+            self.executed.append(command)
+            answers = [m.Ack(decoded.seq, command.TYPE_ID)]
+            if isinstance(command, m.Hello):
+                answers.insert(0, HELLO_REPLY)
+            elif isinstance(command, m.Start):
+                self.streaming.set()
+        self._last = (decoded.seq, answers)
+        for answer in answers:
+            self.write(answer)
+
+
+def _serve(transport: str) -> TestDevice:
+    return TestDevice(CHANNELS[transport]())
+
+
+@pytest.fixture(params=TRANSPORTS)
+def device(request) -> Iterator[TestDevice]:
+    dev = _serve(request.param)
+    yield dev
+    if not dev.stopped:
+        dev.hang_up()
+
+
+@pytest.fixture
+def pty_device() -> Iterator[TestDevice]:
+    dev = _serve("pty")
+    yield dev
+    if not dev.stopped:
+        dev.hang_up()
+
+
+class Inbox:
+    def __init__(self) -> None:
+        self.messages: list[m.Message] = []
+        self.lost: list[str] = []
+        self.changed = threading.Condition()
+
+    def on_message(self, message: m.Message) -> None:
+        with self.changed:
+            self.messages.append(message)
+            self.changed.notify_all()
+
+    def on_lost(self, reason: str) -> None:
+        with self.changed:
+            self.lost.append(reason)
+            self.changed.notify_all()
+
+    def wait(self, predicate, timeout_s: float = WAIT_S) -> None:
+        with self.changed:
+            assert self.changed.wait_for(predicate, timeout_s)
+
+    def count(self, kind: type[m.Message]) -> int:
+        with self.changed:
+            return sum(isinstance(x, kind) for x in self.messages)
+
+
+def _open(device: TestDevice, inbox: Inbox, **kwargs) -> Link:
+    link = Link(device.url, on_message=inbox.on_message, on_lost=inbox.on_lost,
+                baudrate=115_200, **kwargs)
+    link.open()
+    device.release_slave()
+    return link
+
+
+def test_handshake_and_commands(device):
+    inbox = Inbox()
+    link = _open(device, inbox, retry=RetryPolicy(ack_timeout_s=2.0, max_attempts=2))
+    try:
+        assert link.device_info == HELLO_REPLY
+        result = link.request(m.Move(m.Direction.E, 150))
+        assert (result.outcome, result.attempts) == ("ack", 1)
+        hello_seq, _, hello = device.commands[0]
+        assert hello == m.Hello(1, 0, "eyes-of-gui")
+        assert device.commands[1][0] == (hello_seq + 1) & 0xFFFF
+    finally:
+        link.close()
+
+
+def test_lost_command_is_retransmitted_with_the_same_seq(device):
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False,
+                 retry=RetryPolicy(ack_timeout_s=0.25, max_attempts=3))
+    try:
+        device.drop_next.add(m.MessageType.CALIBRATE)
+        result = link.request(m.Calibrate())
+        assert (result.outcome, result.attempts) == ("ack", 2)
+        (first_seq, first_flags, _), (again_seq, again_flags, _) = device.wait_commands(2)
+        assert first_seq == again_seq
+        assert (first_flags, again_flags) == (0, framing.FLAG_RETRANSMIT)
+        assert device.executed == [m.Calibrate()]
+        assert link.stats.retransmits == 1
+    finally:
+        link.close()
+
+
+def test_frames_stream_and_hang_up_is_reported_as_link_loss(device, caplog):
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    try:
+        assert link.request(m.Start()).ok
+        inbox.wait(lambda: sum(isinstance(x, m.Attitude) for x in inbox.messages) >= 20)
+        with caplog.at_level(logging.WARNING):
+            device.hang_up()
+            inbox.wait(lambda: inbox.lost)
+        assert len(inbox.lost) == 1
+        assert "device unplugged or closed" in inbox.lost[0]
+        assert device.url in inbox.lost[0]
+        assert not link.is_open
+        assert link.send(m.Ping()).result(timeout=WAIT_S).outcome == "closed"
+        assert not [r for r in caplog.records if r.exc_info]
+        attitudes = [x for x in inbox.messages if isinstance(x, m.Attitude)]
+        assert [a.yaw_cdeg for a in attitudes] == list(range(1, len(attitudes) + 1))
+    finally:
+        link.close()
+    assert link.stats.decoder.crc_errors == 0
+
+
+def test_reopen_finds_the_same_usb_device_at_its_new_path(pty_device, monkeypatch):
+    device = pty_device
+    inbox = Inbox()
+    link = _open(device, inbox)
+    usb = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+    link._port_info = usb
+    device.hang_up()
+    inbox.wait(lambda: inbox.lost)
+    replugged = _serve("pty")
+    try:
+        moved = PortInfo(replugged.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+        monkeypatch.setattr(link_module, "find_same_device", lambda known: moved)
+        monkeypatch.setattr(link_module, "find_port", lambda path: moved)
+        assert link.reopen() == HELLO_REPLY
+        replugged.release_slave()
+        assert link.port_info == moved
+        assert link.request(m.Ping()).ok
+    finally:
+        link.close()
+        replugged.hang_up()
+
+
+def test_reopen_while_unplugged_is_a_one_line_error(pty_device, monkeypatch):
+    device = pty_device
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    link._port_info = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+    device.hang_up()
+    inbox.wait(lambda: inbox.lost)
+    monkeypatch.setattr(link_module, "find_same_device", lambda known: None)
+    with pytest.raises(OSError, match="not plugged in"):
+        link.reopen()
+    link.close()
+
+
+def test_a_message_written_whole_is_not_held_back_for_gathering(device, monkeypatch):
+    """A USB packet brings a whole message at once: after a quiet line the reader hands it on
+    without waiting for more (gathering only delays what arrives after a read)."""
+    monkeypatch.setattr(gathering, "GATHER_S", 3 * WAIT_S)
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    try:
+        device.write(m.Status(1, 1, 1, 0, 1, 0, 0, 211_300))
+        inbox.wait(lambda: len(inbox.messages) == 1)
+    finally:
+        link.close()
+
+
+QUIET_STATUS = m.Status(1, 1, 1, 0, 1, 0, 0, 211_300)
+
+
+@pytest.fixture
+def quiet(device, monkeypatch):
+    """A link whose reader has just read a STATUS and gathers for ``QUIET_GATHER_S``, set far
+    longer than any wait of these tests (and than the whole retry budget)."""
+    monkeypatch.setattr(gathering, "GATHER_S", 0.0)
+    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    device.write(QUIET_STATUS)
+    inbox.wait(lambda: len(inbox.messages) == 1)
+    yield link, inbox
+    link.close()
+
+
+def test_routine_telemetry_is_gathered_for_the_quiet_wait(quiet, device):
+    """After a read that brought only STATUS/ATTITUDE the reader waits ``QUIET_GATHER_S``:
+    a second STATUS written right after the first is not read within the short wait."""
+    _, inbox = quiet
+    device.write(QUIET_STATUS)
+    with inbox.changed:
+        assert not inbox.changed.wait_for(lambda: len(inbox.messages) == 2, 0.5)
+
+
+def test_a_command_cuts_the_quiet_wait_short(quiet, device):
+    """A command sent while the reader gathers telemetry gets its ACK at once (first attempt);
+    closing cuts the wait short too (the STATUS written after the ACK starts another one)."""
+    link, inbox = quiet
+    result = link.request(m.Ping())
+    assert (result.outcome, result.attempts) == ("ack", 1)
+    device.write(QUIET_STATUS)
+    inbox.wait(lambda: inbox.count(m.Status) == 2)
+    reader = link._thread
+    link.close()
+    assert reader is not None and not reader.is_alive()
+
+
+def test_what_follows_a_frame_is_not_held_back(device, monkeypatch):
+    """A frame's FLOW report follows it: after a frame the reader waits only ``GATHER_S``."""
+    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False)
+    try:
+        device.write(stereo_frame(7))
+        inbox.wait(lambda: len(inbox.messages) == 1)
+        flow = m.FlowReport(7, 7000, 1, 2, 3, 4, 5, 6, 7, 15, 8, 9, 10, 11)
+        device.write(flow)
+        inbox.wait(lambda: len(inbox.messages) == 2)
+        assert inbox.messages[1] == flow
+    finally:
+        link.close()
+
+
+LOAD_FRAMES = 20
+LOAD_ATTITUDES_PER_FRAME = 10
+LOAD_ATTITUDE_INTERVAL_S = 0.005
+LOAD_PINGS = 5
+
+
+def _stream_load(device: TestDevice, stop: threading.Event) -> None:
+    """The device's telemetry at a fast pace: ATTITUDE every 5 ms, a stereo frame after every
+    tenth (20 frames a second, about 24 kB/s), on a thread named eyes-of-test-load."""
+    for frame_id in range(1, LOAD_FRAMES + 1):
+        for tick in range(LOAD_ATTITUDES_PER_FRAME):
+            t_us = (frame_id * LOAD_ATTITUDES_PER_FRAME + tick) * 5_000
+            device.write(m.Attitude(t_us, 1.0, 0.0, 0.0, 0.0, 1, 2, 3, (0, 0, 0), (0, 0, 16384)))
+            if stop.wait(LOAD_ATTITUDE_INTERVAL_S):
+                return
+        device.write(stereo_frame(frame_id))
+
+
+def test_a_stream_is_read_whole_and_commands_answered_on_their_first_attempt(device):
+    """Under a steady stream every frame arrives in order and each command is ACKed on its
+    first attempt (pyserial's socket:// says only 0 or 1 for ``in_waiting``; the reader must
+    not read one byte per wake-up there)."""
+    inbox = Inbox()
+    link = _open(device, inbox, handshake=False, retry=RetryPolicy(ack_timeout_s=0.5))
+    stop = threading.Event()
+    load = threading.Thread(target=_stream_load, args=(device, stop), name="eyes-of-test-load")
+    try:
+        load.start()
+        results = [link.request(m.Ping()) for _ in range(LOAD_PINGS)]
+        inbox.wait(lambda: inbox.count(m.StereoFrame) == LOAD_FRAMES)
+        assert [(r.outcome, r.attempts) for r in results] == [("ack", 1)] * LOAD_PINGS
+        frames = [x.frame_id for x in inbox.messages if isinstance(x, m.StereoFrame)]
+        assert frames == list(range(1, LOAD_FRAMES + 1))
+        assert inbox.count(m.Attitude) == LOAD_FRAMES * LOAD_ATTITUDES_PER_FRAME
+        assert link.stats.decoder.crc_errors == 0
+    finally:
+        stop.set()
+        load.join(WAIT_S)
+        link.close()
+
+
+EMULATOR_FRAMES = 10
+
+
+@pytest.fixture
+def emulator_server() -> Iterator[str]:
+    """``eyes_of_gui.sim.server.serve_tcp`` on a free port, on a thread named
+    eyes-of-test-emulator; yields its ``socket://`` URL."""
+    config = EmulatorConfig.from_url("emulator://?seed=4&timing=fast&fps=20")
+    urls: queue.Queue[str] = queue.Queue()
+    stop = threading.Event()
+    server = threading.Thread(target=serve_tcp, args=(config, "127.0.0.1", 0),
+                              kwargs={"ready": urls.put, "stop": stop},
+                              name="eyes-of-test-emulator")
+    server.start()
+    try:
+        yield urls.get(timeout=WAIT_S)
+    finally:
+        stop.set()
+        server.join(WAIT_S)
+
+
+def test_the_emulator_tcp_server_streams_frames_to_a_link(emulator_server):
+    """The emulator as a TCP server, opened by URL like any port: the handshake answers on its
+    first attempt and frames flow at the emulator's rate (20 a second here)."""
+    inbox = Inbox()
+    link = Link(emulator_server, on_message=inbox.on_message, on_lost=inbox.on_lost)
+    try:
+        info = link.open()
+        assert info is not None and info.device_name
+        ping = link.request(m.Ping())
+        assert (ping.outcome, ping.attempts) == ("ack", 1)
+        inbox.wait(lambda: inbox.count(m.StereoFrame) >= EMULATOR_FRAMES)
+        assert link.stats.decoder.crc_errors == 0
+        assert not inbox.lost
+    finally:
+        link.close()
