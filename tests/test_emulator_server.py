@@ -110,7 +110,8 @@ def test_tcp_server_serves_socket_urls():
 def test_cli_argument_errors_are_usage_errors(capsys):
     for argv in ([], ["--pty", "--tcp", "127.0.0.1:1"], ["--pty", "--scene", "moon"],
                  ["--tcp", "nowhere"], ["experiment", "nonsense", "--out", "x"],
-                 ["experiment", "step"]):
+                 ["experiment", "step"], ["--pty", "--timing", "fast", "--width", "0"],
+                 ["--pty", "--timing", "fast", "--height", "0"]):
         with pytest.raises(SystemExit) as info:
             main(argv)
         assert info.value.code == 2

@@ -53,6 +53,11 @@ def test_bad_options_are_a_clear_open_error():
     assert "sede" in str(info.value) and "seed" in str(info.value)
     with pytest.raises(PortOpenError, match="timing"):
         open_transport("emulator://?timing=slow")
+    for size in ("width=0", "height=0", "width=1&height=1", "width=255&height=255"):
+        with pytest.raises(PortOpenError) as info:
+            open_transport(f"emulator://?timing=fast&{size}")
+        assert info.value.problem is PortProblem.INVALID
+        assert "sensor" in str(info.value) or "stereo frame" in str(info.value)
 
 
 def test_link_handshake_and_commands_in_real_time():

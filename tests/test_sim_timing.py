@@ -47,8 +47,20 @@ def test_fast_profile_frame_period_is_exact(fps, size):
 
 def test_impossible_fast_profiles_are_refused():
     with pytest.raises(ValueError, match="cannot be read"):
-        fast_timing(20_000.0, 200)
+        fast_timing(20_000.0, 150)
     with pytest.raises(ValueError, match="fps"):
         fast_timing(0.0)
     with pytest.raises(ValueError, match="3x3"):
         fast_timing(100.0, 2)
+
+
+@pytest.mark.parametrize(("width", "height"), [(0, 18), (18, 0), (2, 18), (0, 0)])
+def test_a_sensor_too_small_for_the_flow_is_refused(width, height):
+    with pytest.raises(ValueError, match="at least 3x3"):
+        fast_timing(500.0, width, height)
+
+
+@pytest.mark.parametrize(("width", "height"), [(256, 18), (18, 256), (181, 181)])
+def test_a_sensor_whose_stereo_frame_does_not_fit_one_protocol_frame_is_refused(width, height):
+    with pytest.raises(ValueError, match="does not fit one protocol frame"):
+        fast_timing(1.0, width, height)

@@ -379,6 +379,11 @@ _STEREO_HEAD = struct.Struct("<IQQBB")
 _SENSOR_HEAD = struct.Struct("<BBH")
 
 
+def stereo_frame_payload_bytes(width: int, height: int) -> int:
+    """Payload size of a STEREO_FRAME of two ``width`` x ``height`` images."""
+    return _STEREO_HEAD.size + 2 * (_SENSOR_HEAD.size + width * height)
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class SensorFrame:
     """One sensor's image in a STEREO_FRAME (not a message by itself).

@@ -16,6 +16,9 @@ import enum
 from dataclasses import dataclass
 from functools import cached_property
 
+from eyes_of_gui.protocol.framing import ABSOLUTE_MAX_PAYLOAD
+from eyes_of_gui.protocol.messages import stereo_frame_payload_bytes
+
 PAPER_T1_NS = 50_000
 """Table I: wait between two consecutive pixel reads."""
 PAPER_T2_NS = 600_000
@@ -23,6 +26,8 @@ PAPER_T2_NS = 600_000
 PAPER_T3_NS = 700_000
 """Table I: prepare the sensor to acquire pixel data and start the readout."""
 ADNS2610_SIZE = 18
+MAX_SENSOR_SIDE = 255
+"""A STEREO_FRAME gives each side in one byte."""
 
 FAST_DEFAULT_FPS = 500.0
 FAST_MIN_T3_NS = 20_000
@@ -41,6 +46,16 @@ class FsmState(enum.IntEnum):
     PROCESSING = 4
 
 
+def check_sensor_size(width: int, height: int) -> None:
+    """Refuse a sensor the flow can't use (under 3x3) or a STEREO_FRAME can't carry."""
+    if width < 3 or height < 3:
+        raise ValueError(f"sensor must be at least 3x3 pixels, got {width}x{height}")
+    if (width > MAX_SENSOR_SIDE or height > MAX_SENSOR_SIDE
+            or stereo_frame_payload_bytes(width, height) > ABSOLUTE_MAX_PAYLOAD):
+        raise ValueError(f"a {width}x{height} stereo frame does not fit one protocol frame "
+                         f"({ABSOLUTE_MAX_PAYLOAD} bytes at most: up to about 180x180)")
+
+
 @dataclass(frozen=True)
 class SensorTiming:
     """Readout timing of one frame, and the sensor geometry it applies to."""
@@ -53,8 +68,7 @@ class SensorTiming:
     t3_ns: int
 
     def __post_init__(self) -> None:
-        if self.width < 3 or self.height < 3:
-            raise ValueError(f"sensor must be at least 3x3 pixels, got {self.width}x{self.height}")
+        check_sensor_size(self.width, self.height)
         if min(self.t1_ns, self.t2_ns, self.t3_ns) < 0 or self.t1_ns + self.t2_ns <= 0:
             raise ValueError("timing intervals must be non-negative and a pixel must take time")
 
@@ -120,6 +134,7 @@ def fast_timing(fps: float = FAST_DEFAULT_FPS, width: int = ADNS2610_SIZE,
     frame goes to t3, so the frame period is exactly ``round(1e9 / fps)`` ns.
     """
     height = width if height is None else height
+    check_sensor_size(width, height)
     if not 0.0 < fps <= 20_000.0:
         raise ValueError(f"fps must be in (0, 20000], got {fps}")
     frame_ns = round(1e9 / fps)
