@@ -15,6 +15,7 @@ from eyes_of_gui.app.pid_panel import PidPanel
 from eyes_of_gui.app.plots import LivePlots
 from eyes_of_gui.app.readout import ReadoutPanel
 from eyes_of_gui.app.telemetry import TelemetryStore
+from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.messages import (
     Attitude,
     FlowReport,
@@ -111,6 +112,22 @@ def test_frame_and_its_flow_are_shown_in_one_refresh(display, qtbot):
     assert display.left.flow_arrow.isVisible()
     assert display.left.flow_arrow.vector == (2 * gain, -2 * gain)
     assert ticks_at_frame == [display.metrics.ticks], "the arrows moved in the frame's tick"
+
+def test_the_largest_frame_id_the_wire_carries_is_shown(display, qtbot):
+    """Frame ids are 32-bit unsigned: 0xFFFFFFFF does not fit a Qt (signed) int."""
+    last = 0xFFFF_FFFF
+    display.store.put(stereo_frame(last))
+    display.store.put(FlowReport(last, 1000, 256, -256, 3, 4, 5, 6, 7, 15, 8, 9, 10, 11))
+    with qtbot.waitSignal(display.frame_shown, timeout=2000) as blocker:
+        display.tick(force=True)
+    assert blocker.args == [last]
+
+
+def test_the_link_field_counts_messages_not_image_frames(display):
+    display.readout.show_link(display_module.link_figures(DecoderStats(frames=1234), 0.0))
+    text = display.readout.labels["linkStatsLabel"].text()
+    assert "1234 messages" in text and "frames" not in text
+
 
 def test_a_frame_whose_flow_does_not_come_is_shown_anyway(display, qtbot):
     store = display.store

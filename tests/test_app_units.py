@@ -328,4 +328,4 @@ def test_step_fit_with_the_known_level_reads_a_critically_damped_response_right(
 def test_link_drops_are_frames_lost_not_junk_between_frames():
     stats = DecoderStats(frames=900, crc_errors=3, framing_errors=57, seq_gaps=5)
     figures = link_figures(stats, 1234.0)
-    assert (figures.frames, figures.crc_errors, figures.drops) == (900, 3, 5)
+    assert (figures.messages, figures.crc_errors, figures.drops) == (900, 3, 5)

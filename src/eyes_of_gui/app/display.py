@@ -85,7 +85,8 @@ class DisplayMetrics:
 class DisplayController(QObject):
     """Owns the display timer and the per-tick update of the widgets it is given."""
 
-    frame_shown = Signal(int)
+    frame_shown = Signal(object)
+    """The frame id just drawn (an int up to 2**32 - 1: wider than a Qt int)."""
     _data_ready = Signal()
 
     def __init__(
@@ -362,8 +363,8 @@ class DisplayController(QObject):
 
 
 def link_figures(decoder: DecoderStats, bytes_per_s: float) -> LinkFigures:
-    """The readout's link field. Drops are the device's frames that never arrived intact (the
-    sequence gaps): a frame broken on the wire is one drop whatever broke it (its CRC error or
-    framing error is counted as well), and junk bytes between frames are no drop at all."""
-    return LinkFigures(bytes_per_s=bytes_per_s, frames=decoder.frames,
+    """The readout's link field. Drops are the device's messages that never arrived intact (the
+    sequence gaps): a message broken on the wire is one drop whatever broke it (its CRC error or
+    framing error is counted as well), and junk bytes between messages are no drop at all."""
+    return LinkFigures(bytes_per_s=bytes_per_s, messages=decoder.frames,
                        crc_errors=decoder.crc_errors, drops=decoder.seq_gaps)

@@ -61,7 +61,8 @@ class LinkFigures:
     """What the link-statistics field shows, computed by the main window each second."""
 
     bytes_per_s: float
-    frames: int
+    messages: int
+    """Messages decoded (every type: frames, telemetry, answers)."""
     crc_errors: int
     drops: int
 
@@ -127,9 +128,9 @@ class ReadoutPanel(QWidget):
             "from the start of a frame's acquisition to it being shown; in brackets, from its "
             "last byte arriving to it being shown"))
         dev.addRow("link", self._field(
-            "linkStatsLabel", "0000.0 kB/s 0000000 frames",
-            "bytes per second, frames decoded, CRC errors, and drops: frames the device sent that "
-            "never arrived intact", lines=2))
+            "linkStatsLabel", "0000.0 kB/s 0000000 messages",
+            "bytes per second, messages decoded (frames, telemetry and answers), CRC errors, and "
+            "drops: messages the device sent that never arrived intact", lines=2))
 
         layout = QVBoxLayout(self)
         layout.setContentsMargins(4, 4, 4, 4)
@@ -239,6 +240,6 @@ class ReadoutPanel(QWidget):
     def show_link(self, figures: LinkFigures) -> None:
         self._set(
             "linkStatsLabel",
-            f"{figures.bytes_per_s / 1e3:6.1f} kB/s {figures.frames:7d} frames\n"
+            f"{figures.bytes_per_s / 1e3:6.1f} kB/s {figures.messages:7d} messages\n"
             f"{figures.crc_errors:6d} CRC  {figures.drops:7d} drops",
         )
