@@ -185,8 +185,10 @@ class TestDevice:
 
     __test__ = False
 
-    def __init__(self, channel: PtyChannel | SocketChannel) -> None:
+    def __init__(self, channel: PtyChannel | SocketChannel,
+                 hello_reply: m.HelloReply = HELLO_REPLY) -> None:
         self.channel = channel
+        self.hello_reply = hello_reply
         self.url = channel.url
         self.decoder = framing.StreamDecoder()
         self.commands: list[tuple[int, int, m.Message]] = []
@@ -252,7 +254,7 @@ class TestDevice:
             self.executed.append(command)
             answers = [m.Ack(decoded.seq, command.TYPE_ID)]
             if isinstance(command, m.Hello):
-                answers.insert(0, HELLO_REPLY)
+                answers.insert(0, self.hello_reply)
             elif isinstance(command, m.Start):
                 self.streaming.set()
         self._last = (decoded.seq, answers)
@@ -260,8 +262,8 @@ class TestDevice:
             self.write(answer)
 
 
-def _serve(transport: str) -> TestDevice:
-    return TestDevice(CHANNELS[transport]())
+def _serve(transport: str, hello_reply: m.HelloReply = HELLO_REPLY) -> TestDevice:
+    return TestDevice(CHANNELS[transport](), hello_reply)
 
 
 @pytest.fixture(params=TRANSPORTS)
@@ -382,10 +384,45 @@ def test_reopen_finds_the_same_usb_device_at_its_new_path(pty_device, monkeypatc
         assert link.reopen() == HELLO_REPLY
         replugged.release_slave()
         assert link.port_info == moved
+        assert link.different_device is None
         assert link.request(m.Ping()).ok
     finally:
         link.close()
         replugged.hang_up()
+
+
+OTHER_BOARD = m.HelloReply(1, 0, "2.0.0", 18, 18, 6, 2, 0x7F, 1024, "other board")
+
+
+def test_reopen_says_when_another_device_took_the_port(pty_device, monkeypatch, caplog):
+    """After an unplug another board answers where the lost one was: the link still reopens,
+    and says which device it found and which it lost, in one log line."""
+    device = pty_device
+    lost = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+    monkeypatch.setattr(link_module, "find_port", lambda path: lost)
+    inbox = Inbox()
+    link = _open(device, inbox)
+    device.hang_up()
+    inbox.wait(lambda: inbox.lost)
+    stranger = _serve("pty", OTHER_BOARD)
+    try:
+        there = PortInfo(stranger.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+        monkeypatch.setattr(link_module, "find_same_device", lambda known: there)
+        monkeypatch.setattr(link_module, "find_port", lambda path: there)
+        with caplog.at_level(logging.WARNING, logger="eyes_of_gui.protocol.link"):
+            assert link.reopen() == OTHER_BOARD
+        stranger.release_slave()
+        assert link.different_device == (
+            "other board firmware 2.0.0, USB SN 066DFF "
+            "(was pty device firmware 0.9.1, USB SN 066DFF)"
+        )
+        warnings = [r.getMessage() for r in caplog.records if "different device" in r.getMessage()]
+        assert warnings == [f"{stranger.url}: reconnected to a different device: "
+                            f"{link.different_device}"]
+        assert link.request(m.Ping()).ok
+    finally:
+        link.close()
+        stranger.hang_up()
 
 
 def test_reopen_while_unplugged_is_a_one_line_error(pty_device, monkeypatch):

@@ -34,6 +34,7 @@ from eyes_of_gui.protocol.errors import (
     open_hint,
 )
 from eyes_of_gui.protocol.gathering import ROUTINE_MESSAGES, GatherPolicy
+from eyes_of_gui.protocol.identity import DeviceIdentity, device_change
 from eyes_of_gui.protocol.messages import (
     PROTOCOL_MAJOR,
     PROTOCOL_MINOR,
@@ -186,6 +187,11 @@ class Link:
         self._open = False
         self._device_info: HelloReply | None = None
         self._port_info: PortInfo | None = None
+        self._identity: DeviceIdentity | None = None
+        """Who answered at the last successful open: what a reopen is compared with."""
+        self.different_device: str | None = None
+        """After a ``reopen`` that found another device than the one lost (another name,
+        firmware or USB serial number): that device and the one lost, in one phrase."""
         self.lost_reason: str | None = None
         """Why the link was lost (None while open or after a clean close)."""
         self.lost_problem: PortProblem | None = None
@@ -207,6 +213,11 @@ class Link:
     def port_info(self) -> PortInfo | None:
         """The USB identity of the opened port, when it is a serial port the OS lists."""
         return self._port_info
+
+    @property
+    def identity(self) -> DeviceIdentity:
+        """What tells the open device from another: its HELLO_REPLY and its port's USB serial."""
+        return DeviceIdentity.of(self._device_info, self._port_info)
 
     @property
     def is_open(self) -> bool:
@@ -239,21 +250,8 @@ class Link:
         """
         if self._open:
             raise RuntimeError(f"{self.name} is already open")
-        if self._transport is None:
-            assert self._url is not None
-            port = open_transport(self._url, self._baudrate, self._read_timeout_s)
-            self._drain = drain_for(port)
-            self._transport = port if self._wrap_transport is None else self._wrap_transport(port)
-        else:
-            if self._drain is None:
-                self._drain = drain_for(self._transport)
-            if not self._transport.is_open:
-                try:
-                    self._transport.open()
-                except (OSError, ValueError) as exc:
-                    raise PortOpenError(self.name, PortProblem.OTHER,
-                                        f"cannot open {self.name}: {exc}") from exc
-        transport = self._transport
+        self.different_device = None
+        transport = self._open_transport()
         if transport.timeout != self._read_timeout_s:
             transport.timeout = self._read_timeout_s
         self._set_write_timeout(transport)
@@ -272,9 +270,30 @@ class Link:
             target=self._read_loop, args=(transport,), name=READER_THREAD_NAME, daemon=True
         )
         self._thread.start()
-        if self._handshake:
-            return self._do_handshake()
-        return None
+        reply = self._do_handshake() if self._handshake else None
+        self._identity = self.identity
+        return reply
+
+    def _open_transport(self) -> serial.SerialBase:
+        """The port, open: from the URL (under ``wrap_transport``) or the transport given.
+
+        Also chooses how the reader drains it, from the port itself (``reading.drain_for``).
+        """
+        if self._transport is None:
+            assert self._url is not None
+            port = open_transport(self._url, self._baudrate, self._read_timeout_s)
+            self._drain = drain_for(port)
+            self._transport = port if self._wrap_transport is None else self._wrap_transport(port)
+            return self._transport
+        if self._drain is None:
+            self._drain = drain_for(self._transport)
+        if not self._transport.is_open:
+            try:
+                self._transport.open()
+            except (OSError, ValueError) as exc:
+                raise PortOpenError(self.name, PortProblem.OTHER,
+                                    f"cannot open {self.name}: {exc}") from exc
+        return self._transport
 
     def close(self) -> None:
         """Stop the reader (joined, within about one read timeout) and close the transport.
@@ -288,7 +307,20 @@ class Link:
 
         A USB port is found again by VID, PID and serial number (its path may have changed);
         URLs are opened again as they are. Raises ``PortOpenError`` while the device is absent.
+        Whatever answers there is compared with the device lost: ``different_device`` says
+        which it is when it is another (and the log says so once).
         """
+        lost = self._identity
+        self._reopen_port()
+        reply = self.open()
+        self.different_device = device_change(lost, self.identity)
+        if self.different_device is not None:
+            logger.warning("%s: reconnected to a different device: %s", self.name,
+                           self.different_device)
+        return reply
+
+    def _reopen_port(self) -> None:
+        """Close, and find where to open again: the USB device's path now, or the same URL."""
         if threading.current_thread() is self._thread:
             raise RuntimeError("reopen() from the reader thread would join itself")
         self.close()
@@ -304,7 +336,6 @@ class Link:
             self._transport = None
         elif self._url is not None:
             self._transport = None
-        return self.open()
 
     def __enter__(self) -> Link:
         self.open()
