@@ -10,7 +10,9 @@ Threads (DESIGN.md section 3):
   ``command_finished``, delivered on the GUI thread.
 
 After a loss, with auto-reconnect on, a GUI-thread timer asks the worker to ``reopen`` the link
-(same URL, or the same USB device by VID/PID/serial number) with a growing interval.
+(same URL, or the same USB device by VID/PID/serial number) with a growing interval. When what
+answers is another device (the Link compares name, firmware and USB serial number),
+``ConnectionInfo.different_device`` says so, and the window restores nothing of the lost one.
 
 Every live link reads through a ``RecordingTransport`` put under it by the Link's
 ``wrap_transport`` hook, so ``recorder`` can start at any time and a recording carries on across
@@ -60,6 +62,9 @@ class ConnectionInfo:
     device_info: HelloReply | None
     port_info: PortInfo | None
     reconnected: bool
+    different_device: str | None = None
+    """A reconnection that found another device than the one lost: that device and the lost
+    one, in one phrase (``Link.different_device``); None for the same device or a connection."""
 
 
 class LinkBridge(QObject):
@@ -274,10 +279,22 @@ class LinkBridge(QObject):
         self._state = LinkState.CONNECTED
         self._reconnect_attempt = 0
         assert self._url is not None
+        different_device = link.different_device if reopen else None
         if reopen:
+            self._note_reopened(info, different_device)
+        self.connected.emit(
+            ConnectionInfo(self._url, info, link.port_info, reopen, different_device)
+        )
+
+    def _note_reopened(self, info: HelloReply | None, different_device: str | None) -> None:
+        """Log and record a reconnection (GUI thread); the Link has logged a different device."""
+        if different_device is None:
             logger.info("%s is back", self._url)
             self.recorder.note_event("reopened")
-        self.connected.emit(ConnectionInfo(self._url, info, link.port_info, reopen))
+            return
+        self.recorder.note_event("reopened", different_device=different_device)
+        if info is not None:
+            self.recorder.note_handshake(info)
 
     @Slot(int, str, bool)
     def _on_open_failed(self, generation: int, message: str, reopen: bool) -> None:

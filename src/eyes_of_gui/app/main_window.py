@@ -304,26 +304,43 @@ class MainWindow(QMainWindow):
                 view.set_sensor_range(device.sensor_bits)
         self.controls.set_connected(True)
         self.pid.set_connected(True)
-        self.connection.set_state(
-            f"{'reconnected to' if info.reconnected else 'connected to'} {info.url}", "ok",
-            connected=True,
-        )
         self.connection.show_device(device)
-        self._set_indicator("reconnected" if info.reconnected else "connected", "#2fa84f")
         window_settings.remember_connection(self.settings, info.url, self.bridge.baudrate)
-        self.statusBar().showMessage(
-            f"{'Reconnected' if info.reconnected else 'Connected'} to {info.url}: "
-            f"{describe_device(device)}", 8000,
-        )
+        if info.different_device is not None:
+            self._show_different_device(info.different_device)
+        else:
+            self._show_connected(info)
         self._update_title()
-        if info.reconnected:
+        if info.reconnected and info.different_device is None:
             self._restore_flags = self._last_flags
             self._lost_status_t_us = self._last_status_t_us
             return
+        self._restore_flags = None
+        self._last_flags = None
         self.pid.request_read_all()
         if self._demo:
             self._demo = False
             self.queue.run(DEMO_COMMANDS)
+
+    def _show_connected(self, info: ConnectionInfo) -> None:
+        """The connection area and status bar after a connection or a reconnection."""
+        self.connection.set_state(
+            f"{'reconnected to' if info.reconnected else 'connected to'} {info.url}", "ok",
+            connected=True,
+        )
+        self._set_indicator("reconnected" if info.reconnected else "connected", "#2fa84f")
+        self.statusBar().showMessage(
+            f"{'Reconnected' if info.reconnected else 'Connected'} to {info.url}: "
+            f"{describe_device(info.device_info)}", 8000,
+        )
+
+    def _show_different_device(self, change: str) -> None:
+        """A reconnection found another device than the one lost: say so, once, in the
+        connection area and the status bar (what the lost one was doing is not resumed)."""
+        line = f"reconnected to a different device: {change}"
+        self.connection.set_state(line, "warn", connected=True)
+        self._set_indicator("reconnected to a different device", "#c98a00")
+        self.statusBar().showMessage(f"{line}; its previous state was not restored", 15000)
 
     @Slot(str)
     def _on_connect_failed(self, message: str) -> None:
