@@ -16,6 +16,7 @@ import argparse
 import hashlib
 import os
 import re
+import signal
 import subprocess
 import sys
 import venv
@@ -29,6 +30,8 @@ QT_SYSTEM_PACKAGES = (
     "libegl1 libgl1 libxkbcommon0 libfontconfig1 libfreetype6 libdbus-1-3 libglib2.0-0"
 )
 QT_DISPLAY_PACKAGES = "libxcb-cursor0 libxkbcommon-x11-0 libxcb-icccm4 libxcb-keysyms1"
+EXIT_INTERRUPTED = 130
+"""Ctrl-C while this script itself works (setting up the venv): the shell's code for SIGINT."""
 
 
 def venv_python() -> Path:
@@ -85,13 +88,27 @@ def check_qt(python: Path) -> None:
     )
 
 
+def run_child(command: list[str], env: dict[str, str] | None = None) -> int:
+    """Run ``command`` in the project folder and return its exit status.
+
+    Ctrl-C reaches the child from the terminal and the child decides what it means (the app
+    closes its window, pytest prints its summary); this process only waits for it, so no
+    KeyboardInterrupt traceback of its own is printed. A child ended by a signal gives the
+    shell's 128 + signal number.
+    """
+    previous = signal.signal(signal.SIGINT, lambda *_: None)
+    try:
+        code = subprocess.run(command, cwd=ROOT, env=env, check=False).returncode
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    return 128 - code if code < 0 else code
+
+
 def run_tests(pytest_args: list[str]) -> int:
     python = ensure_venv(("test",))
     check_qt(python)
     env = {**os.environ, "QT_QPA_PLATFORM": "offscreen"}
-    return subprocess.run(
-        [str(python), "-m", "pytest", *pytest_args], cwd=ROOT, env=env, check=False
-    ).returncode
+    return run_child([str(python), "-m", "pytest", *pytest_args], env)
 
 
 def run_app(app_args: list[str]) -> int:
@@ -102,9 +119,7 @@ def run_app(app_args: list[str]) -> int:
     installed = next((e for e in (("test",), ("test", "bench")) if is_installed(e)), ())
     python = ensure_venv(installed)
     check_qt(python)
-    return subprocess.run(
-        [str(python), "-m", "eyes_of_gui", *app_args], cwd=ROOT, check=False
-    ).returncode
+    return run_child([str(python), "-m", "eyes_of_gui", *app_args])
 
 
 def run_benchmark(name: str, bench_args: list[str]) -> int:
@@ -114,9 +129,7 @@ def run_benchmark(name: str, bench_args: list[str]) -> int:
         sys.exit(f"dev.py: no benchmark {script.name}; available: {available}")
     python = ensure_venv(("test", "bench"))
     env = {**os.environ, "QT_QPA_PLATFORM": os.environ.get("QT_QPA_PLATFORM", "offscreen")}
-    return subprocess.run(
-        [str(python), str(script), *bench_args], cwd=ROOT, env=env, check=False
-    ).returncode
+    return run_child([str(python), str(script), *bench_args], env)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -132,11 +145,15 @@ def main(argv: list[str] | None = None) -> int:
     bench = commands.add_parser("bench", help="run a script from benchmarks/ (args go to it)")
     bench.add_argument("name", help="e.g. bench_flow")
     options, passthrough = parser.parse_known_args(argv)
-    if options.command == "run":
-        return run_app(passthrough)
-    if options.command == "test":
-        return run_tests(passthrough)
-    return run_benchmark(options.name, passthrough)
+    try:
+        if options.command == "run":
+            return run_app(passthrough)
+        if options.command == "test":
+            return run_tests(passthrough)
+        return run_benchmark(options.name, passthrough)
+    except KeyboardInterrupt:
+        sys.stderr.write("dev.py: interrupted\n")
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -52,3 +52,13 @@ def test_unknown_benchmark_lists_the_available_ones(dev):
         dev.main(["bench", "no_such_benchmark"])
     assert "no benchmark no_such_benchmark.py; available:" in str(stop.value.code)
     assert "bench_flow" in str(stop.value.code)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+def test_ctrl_c_goes_to_the_child_and_gives_its_status_without_a_traceback(dev):
+    """A terminal's Ctrl-C reaches the whole process group: here the child sends SIGINT to
+    dev.py and then to itself. dev.py keeps waiting, and reports the child's end as 130."""
+    child = ("import os, signal; os.kill(os.getppid(), signal.SIGINT); "
+             "signal.signal(signal.SIGINT, signal.SIG_DFL); os.kill(os.getpid(), signal.SIGINT)")
+    assert dev.run_child([sys.executable, "-c", child]) == 130
+    assert dev.run_child([sys.executable, "-c", "raise SystemExit(3)"]) == 3
