@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from PySide6.QtCore import QSettings, QTimer
 from PySide6.QtWidgets import QApplication
 
 from eyes_of_gui.app.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.settings_file import MARKER_KEY, settings_file_problem
 from eyes_of_gui.protocol.messages import (
     PROTOCOL_MAJOR,
     Attitude,
@@ -141,6 +144,8 @@ def test_settings_remember_layout_and_view(qtbot, settings):
     assert second.plots.window_s == 42
     assert second.actions_.economy.isChecked() and second.display.economy
     second.close()
+    assert settings_file_problem(Path(settings.fileName())) is None, "recognised as ours"
+    assert settings.value(MARKER_KEY) is not None
 
 
 def test_no_timer_left_running_after_close(qtbot, settings):

@@ -15,6 +15,7 @@ import logging
 import os
 import signal
 import sys
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -28,13 +29,22 @@ from PySide6.QtWidgets import QApplication
 import eyes_of_gui.sim  # noqa: F401
 from eyes_of_gui import __version__
 from eyes_of_gui.app.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.settings_file import settings_file_problem
 from eyes_of_gui.app.startup import choose_start_target
 from eyes_of_gui.protocol.ports import list_ports
+from eyes_of_gui.sim.config import TIMINGS
+from eyes_of_gui.sim.scene import SCENES
 
 logger = logging.getLogger(__name__)
 
 DEFAULT_SCREENSHOT_AFTER_S = 4.0
+MAX_WINDOW_SIDE = 8192
+"""Larger than any screen; a window (and its screenshot) past it would not fit in memory."""
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
+EXIT_NO_DISPLAY = 1
+EXIT_INTERRUPTED = 130
+"""Ctrl-C (the shell's code for SIGINT): the window closes as by its close button first."""
 
 
 def _positive_float(text: str) -> float:
@@ -66,6 +76,10 @@ def _size(text: str) -> tuple[int, int]:
         ) from None
     if width < 320 or height < 240:
         raise argparse.ArgumentTypeError(f"window too small: {text} (at least 320x240)")
+    if width > MAX_WINDOW_SIDE or height > MAX_WINDOW_SIDE:
+        raise argparse.ArgumentTypeError(
+            f"window too large: {text} (at most {MAX_WINDOW_SIDE}x{MAX_WINDOW_SIDE})"
+        )
     return width, height
 
 
@@ -101,8 +115,10 @@ def build_parser() -> argparse.ArgumentParser:
         help="record the session into FILE (a new .eofrec file) from its first byte",
     )
     parser.add_argument("--baud", type=_baudrate, metavar="N", help="baud rate (default 921600)")
-    parser.add_argument("--scene", metavar="NAME", help="emulator scene (default walker)")
-    parser.add_argument("--timing", metavar="NAME", help="emulator timing profile (default paper)")
+    parser.add_argument("--scene", choices=SCENES, metavar="NAME",
+                        help=f"emulator scene: {', '.join(SCENES)} (default walker)")
+    parser.add_argument("--timing", choices=TIMINGS, metavar="NAME",
+                        help=f"emulator timing profile: {', '.join(TIMINGS)} (default paper)")
     parser.add_argument(
         "--no-demo", action="store_true",
         help="with the emulator, don't start streaming, flow and tracking by themselves",
@@ -139,10 +155,16 @@ def build_parser() -> argparse.ArgumentParser:
 def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.settings is not None:
+        args.settings = args.settings.expanduser()
+        problem = settings_file_problem(args.settings)
+        if problem:
+            parser.error(f"--settings: {problem}")
     if args.screenshot is not None:
-        folder = args.screenshot.expanduser().resolve().parent
-        if not folder.is_dir():
-            parser.error(f"--screenshot: the folder {folder} does not exist")
+        args.screenshot = args.screenshot.expanduser()
+        problem = screenshot_problem(args.screenshot)
+        if problem:
+            parser.error(f"--screenshot: {problem}")
         if args.quit_after is None:
             args.quit_after = DEFAULT_SCREENSHOT_AFTER_S
     if args.record is not None:
@@ -162,6 +184,32 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     return args
 
 
+def screenshot_problem(path: Path) -> str | None:
+    """Why a PNG can't be saved at ``path`` at the end of the run, or None when it can.
+
+    Only a new file or an earlier PNG is replaced, so a mistyped name can't overwrite a
+    recording or a document.
+    """
+    folder = path.resolve().parent
+    if not folder.is_dir():
+        return f"the folder {folder} does not exist"
+    if path.is_dir():
+        return f"{path} is a folder"
+    if path.exists():
+        try:
+            with path.open("rb") as file:
+                is_png = file.read(len(PNG_SIGNATURE)) == PNG_SIGNATURE
+        except OSError as exc:
+            return f"cannot read {path}: {exc.strerror or exc}"
+        if not is_png:
+            return f"{path} exists and is not a PNG image; it was left as it is"
+        if not os.access(path, os.W_OK):
+            return f"cannot write {path}: permission denied"
+    elif not os.access(folder, os.W_OK | os.X_OK):
+        return f"cannot write in {folder}: permission denied"
+    return None
+
+
 def configure_logging(level: str) -> None:
     logging.basicConfig(
         level=getattr(logging, level),
@@ -170,15 +218,31 @@ def configure_logging(level: str) -> None:
     )
 
 
-def ensure_display() -> None:
-    """Use Qt's offscreen platform when nothing else can show a window (CI, ssh, containers)."""
+NO_DISPLAY = (
+    "eyes-of-gui: no display found (DISPLAY and WAYLAND_DISPLAY are not set), so there is no "
+    "window to show.\n"
+    "  Run it on a desktop or under a virtual display (xvfb-run -a ...), or headless for a "
+    "while: --quit-after SECONDS, with --screenshot FILE.png or --record FILE.eofrec."
+)
+
+
+def ensure_display(headless_run: bool) -> bool:
+    """Use Qt's offscreen platform when nothing can show a window (CI, ssh, containers).
+
+    Offscreen is only useful for a run that ends by itself (``headless_run``); otherwise the
+    app would run unseen until killed, so this says why and returns False.
+    """
     if os.environ.get("QT_QPA_PLATFORM"):
-        return
+        return True
     if sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     ):
+        if not headless_run:
+            sys.stderr.write(NO_DISPLAY + "\n")
+            return False
         os.environ["QT_QPA_PLATFORM"] = "offscreen"
         logger.info("no display found: running offscreen")
+    return True
 
 
 def _install_qt_message_handler() -> None:
@@ -202,10 +266,32 @@ def _install_qt_message_handler() -> None:
     qInstallMessageHandler(handler)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def _quit_on_ctrl_c(interrupted: threading.Event) -> None:
+    """From now on Ctrl-C sets ``interrupted`` and quits the event loop if it runs.
+
+    Python raises no KeyboardInterrupt then: one raised inside a Qt callback while the window
+    is being built would be lost, and the app would go on as if nothing was pressed.
+    """
+
+    def on_sigint(*_: object) -> None:
+        interrupted.set()
+        app = QApplication.instance()
+        if app is not None:
+            app.quit()
+
+    signal.signal(signal.SIGINT, on_sigint)
+
+
+def main(argv: Sequence[str] | None = None, interrupted: threading.Event | None = None) -> int:
+    """Run the app; ``interrupted`` is set by a Ctrl-C caught before this was called."""
+    interrupted = interrupted or threading.Event()
+    _quit_on_ctrl_c(interrupted)
     args = parse_args(argv)
     configure_logging(args.log_level)
-    ensure_display()
+    if not ensure_display(headless_run=args.quit_after is not None):
+        return EXIT_NO_DISPLAY
+    if interrupted.is_set():
+        return EXIT_INTERRUPTED
 
     QGuiApplication.setHighDpiScaleFactorRoundingPolicy(
         # Fractional scaling (125 %, 150 %) is drawn as such instead of rounded to 1x or 2x.
@@ -262,7 +348,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             app.quit()
 
         QTimer.singleShot(round(args.quit_after * 1000), finish)
-    signal.signal(signal.SIGINT, lambda *_: app.quit())
+    if interrupted.is_set():
+        QTimer.singleShot(0, app.quit)
     code = app.exec()
     window.close()
+    if interrupted.is_set():
+        return EXIT_INTERRUPTED
     return code or outcome["code"]

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 from PySide6.QtCore import QByteArray, QSettings
 
 from eyes_of_gui.app.frame_view import DEFAULT_ARROW_GAIN
+from eyes_of_gui.app.settings_file import MARKER_KEY
 from eyes_of_gui.app.theme import THEMES
 
 if TYPE_CHECKING:
@@ -86,6 +87,7 @@ def restore(window: MainWindow, settings: QSettings, theme: str | None,
 
 def store(window: MainWindow, settings: QSettings) -> None:
     """Save what ``restore`` reads (the connection itself is saved when it succeeds)."""
+    settings.setValue(MARKER_KEY, SETTINGS_VERSION)
     settings.setValue("window/geometry", window.saveGeometry())
     settings.setValue("window/state", window.saveState(SETTINGS_VERSION))
     actions = window.actions_
