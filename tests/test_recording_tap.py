@@ -21,6 +21,7 @@ from eyes_of_gui.recording import (
     replay_url,
     synthetic,
 )
+from small_disk import SmallDisk
 
 HELLO_REPLY = HelloReply(1, 0, "fake 0.1", 18, 18, 6, 2, 0x7F, 2048, "fake device")
 
@@ -185,6 +186,36 @@ def test_a_failing_disk_stops_the_recording_not_the_link(tmp_path, monkeypatch):
     device.push(Ping())
     assert tap.read(tap.in_waiting)
     assert recorder.stop() is None
+
+
+def test_a_disk_that_fills_mid_recording_stops_it_and_the_link_goes_on(tmp_path, monkeypatch):
+    """The disk fills while the file's buffer holds a record: the recording stops, says why and
+    stays readable up to the cut; the link never notices (no loss, every message delivered)."""
+    disk = SmallDisk(capacity=6_000)
+    disk.install(monkeypatch)
+    device = FakeDevice()
+    tap = RecordingTransport(device)
+    recorder = Recorder(tap)
+    collector, lost = Collector(), []
+    link = Link(tap, on_message=collector, on_lost=lost.append, handshake=False)
+    path = recorder.start(tmp_path / "full.eofrec")
+    link.open()
+    try:
+        items = _stream_items(3.0)
+        for message in items:
+            device.push(message)
+        assert collector.wait_for_count(len(items))
+        assert link.request(Ping()).ok, "commands still answered"
+        recorder.note_event("marker")  # after the failure: no error escapes to the caller
+    finally:
+        link.close()
+    assert set(disk.failures) == {path}
+    assert not lost and collector.messages[:len(items)] == items
+    assert not recorder.is_recording and "No space left" in (recorder.error or "")
+    assert recorder.stop() is None
+    recorded = [i.message for i in MessageStream(RecordingReader(path)) if i.from_device]
+    assert 0 < len(recorded) < len(items)
+    assert recorded == items[:len(recorded)], "a readable prefix of what the link delivered"
 
 
 def test_recorder_refuses_to_clobber_or_double_start(tmp_path):

@@ -243,17 +243,36 @@ class RecordingWriter:
 
     def _write(self, blob: bytes) -> None:
         assert self._file is not None
-        self._file.write(blob)
-        self._file.flush()
-        if self._fsync:
-            os.fsync(self._file.fileno())
+        try:
+            self._file.write(blob)
+            self._file.flush()
+            if self._fsync:
+                os.fsync(self._file.fileno())
+        except OSError:
+            self._abandon()
+            raise
         self.size_bytes += len(blob)
 
+    def _abandon(self) -> None:
+        """Close the file after a failed write (disk full): the writer is closed from now on.
+
+        What did not reach the disk is dropped, so the file may end in a cut-off record, which
+        readers report and skip; everything before it stays readable.
+        """
+        file, self._file = self._file, None
+        if file is None:
+            return
+        try:
+            file.close()  # the descriptor is closed even when the last flush fails
+        except OSError as exc:
+            logger.debug("%s: closing after a failed write: %s", self.path, exc)
+
     def close(self) -> None:
+        """Close the file; an ``OSError`` from its last flush is raised after it is closed."""
         with self._lock:
-            if self._file is not None:
-                self._file.close()
-                self._file = None
+            file, self._file = self._file, None
+            if file is not None:
+                file.close()
 
     def __enter__(self) -> RecordingWriter:
         return self

@@ -130,7 +130,11 @@ class Recorder:
         """Add an EVENT record (link lost, reopened, a user's marker) to the ongoing recording."""
         writer = self._writer
         if writer is not None:
-            writer.append_event(event, **fields)
+            try:
+                writer.append_event(event, **fields)
+            except OSError as exc:
+                logger.error("recording to %s stopped: %s", writer.path, exc)
+                self._on_error(exc)
 
     def note_handshake(self, hello_reply: object) -> None:
         """Record the link's HelloReply after a handshake made once recording had started."""
@@ -145,10 +149,13 @@ class Recorder:
             return None
         if tap is not None and tap.writer is writer:
             tap.detach()
+        try:
+            writer.close()
+        except OSError as exc:
+            self._error = f"recording stopped: {exc}"
         summary = RecordingSummary(
             writer.path, writer.records_written, writer.size_bytes, writer.elapsed_s, self._error
         )
-        writer.close()
         logger.info("recording %s closed: %d records, %d bytes", writer.path, summary.records,
                     summary.size_bytes)
         return summary
@@ -159,4 +166,7 @@ class Recorder:
         with self._lock:
             writer, self._writer = self._writer, None
         if writer is not None:
-            writer.close()
+            try:
+                writer.close()
+            except OSError as close_exc:
+                logger.debug("%s: close after the error: %s", writer.path, close_exc)

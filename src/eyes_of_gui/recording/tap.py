@@ -74,7 +74,11 @@ class RecordingTransport:
                 if self._writer is writer:
                     self._writer = None
             if self.on_error is not None:
-                self.on_error(exc)
+                try:
+                    self.on_error(exc)
+                except Exception:
+                    # The recording is over either way; the bytes still reach the link.
+                    logger.exception("recording error handler failed")
 
     def read(self, size: int = 1) -> bytes:
         data = self._inner.read(size)
