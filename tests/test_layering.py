@@ -1,4 +1,4 @@
-"""The model layers must stay importable without Qt (DESIGN.md section 1)."""
+"""The model layers must stay importable without Qt: only the app imports it."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """LinkBridge: the only object of the app that touches a ``Link`` (lives on the GUI thread).
 
-Threads (DESIGN.md section 3):
+Threads:
 
 - the link's reader thread calls ``TelemetryStore.put`` for each message (no Qt there) and, on a
   port error, the bridge's loss callback, which only emits a queued signal;
