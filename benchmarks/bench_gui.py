@@ -587,8 +587,8 @@ def _spawn(args: list[str]) -> tuple[subprocess.Popen, str]:
 def _open_window(settings_dir: str, url: str):
     from PySide6.QtCore import QSettings
 
-    from eyes_of_gui.app.main_window import MainWindow, WindowOptions
     from eyes_of_gui.app.startup import StartTarget
+    from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 
     settings = QSettings(str(Path(settings_dir) / "bench.ini"), QSettings.Format.IniFormat)
     window = MainWindow(WindowOptions(demo=False), settings=settings)

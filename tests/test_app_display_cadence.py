@@ -7,14 +7,14 @@ import itertools
 import pytest
 from PySide6.QtCore import QTimer
 
-from eyes_of_gui.app import display as display_module
-from eyes_of_gui.app.controls import ControlPanel
-from eyes_of_gui.app.display import FOLLOW_FRAMES_SLACK, DisplayController
-from eyes_of_gui.app.frame_view import FrameView
-from eyes_of_gui.app.pid_panel import PidPanel
-from eyes_of_gui.app.plots import LivePlots
-from eyes_of_gui.app.readout import ReadoutPanel
-from eyes_of_gui.app.telemetry import TelemetryStore
+from eyes_of_gui.app.plots.live_plots import LivePlots
+from eyes_of_gui.app.session import display as display_module
+from eyes_of_gui.app.session.display import FOLLOW_FRAMES_SLACK, DisplayController
+from eyes_of_gui.app.session.telemetry import TelemetryStore
+from eyes_of_gui.app.views.controls import ControlPanel
+from eyes_of_gui.app.views.frame_view import FrameView
+from eyes_of_gui.app.views.pid_panel import PidPanel
+from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.messages import (
     Attitude,

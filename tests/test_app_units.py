@@ -9,13 +9,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eyes_of_gui.app.command_queue import CommandQueue, resume_commands
-from eyes_of_gui.app.command_status import command_name, describe_result
-from eyes_of_gui.app.display import link_figures
-from eyes_of_gui.app.flow_verdict import invalid_reason
-from eyes_of_gui.app.ring_buffer import RingBuffer
+from eyes_of_gui.app.plots.ring_buffer import RingBuffer
+from eyes_of_gui.app.session.command_queue import CommandQueue, resume_commands
+from eyes_of_gui.app.session.display import link_figures
+from eyes_of_gui.app.session.telemetry import DeviceClock, RateMeter, TelemetryStore
 from eyes_of_gui.app.startup import choose_start_target
-from eyes_of_gui.app.telemetry import DeviceClock, RateMeter, TelemetryStore
+from eyes_of_gui.app.views.command_status import command_name, describe_result
+from eyes_of_gui.app.views.flow_verdict import invalid_reason
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import (

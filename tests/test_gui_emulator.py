@@ -11,9 +11,9 @@ import pytest
 from PySide6.QtCore import QSettings, Qt, QTimer
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app.bridge import LinkState
-from eyes_of_gui.app.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.startup import StartTarget
+from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import (
     DeviceMode,
     FlowReport,

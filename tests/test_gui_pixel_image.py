@@ -7,7 +7,7 @@ import pyqtgraph as pg
 import pytest
 from PySide6.QtGui import QImage, QPainter, QTransform
 
-from eyes_of_gui.app.pixel_image import PixelImageItem, colour_table, repeat_counts
+from eyes_of_gui.app.views.pixel_image import PixelImageItem, colour_table, repeat_counts
 
 
 @pytest.mark.parametrize(("source", "target"), [(18, 280), (18, 18), (30, 64), (18, 7)])

@@ -12,9 +12,9 @@ import pytest
 from PySide6.QtCore import QSettings, QTimer
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app.bridge import LinkBridge
-from eyes_of_gui.app.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.session.bridge import LinkBridge
 from eyes_of_gui.app.startup import StartTarget
+from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.messages import SetReference, SetTracking, Start, StatusFlags
 from eyes_of_gui.recording import MessageStream, RecordingReader

@@ -8,9 +8,9 @@ import pytest
 from PySide6.QtCore import QSettings
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app import recording_control
-from eyes_of_gui.app.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.recording import recording_control
 from eyes_of_gui.app.startup import StartTarget
+from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import Hello, HelloReply, StereoFrame
 from eyes_of_gui.recording import MessageStream, RecordingReader
 

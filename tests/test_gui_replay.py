@@ -15,10 +15,10 @@ from PySide6.QtCore import QSettings
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app import export_control
-from eyes_of_gui.app.bridge import LinkState
-from eyes_of_gui.app.main_window import MainWindow, WindowOptions
-from eyes_of_gui.app.telemetry import TelemetryStore
+from eyes_of_gui.app.recording import export_control
+from eyes_of_gui.app.session.bridge import LinkState
+from eyes_of_gui.app.session.telemetry import TelemetryStore
+from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.link import Link
 from eyes_of_gui.protocol.messages import FlowReport, SetReference, Start, StereoFrame
 from eyes_of_gui.protocol.transports import open_transport

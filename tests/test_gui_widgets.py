@@ -8,12 +8,12 @@ from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QGroupBox, QWidget
 
-from eyes_of_gui.app.controls import ControlPanel
-from eyes_of_gui.app.frame_view import FrameView
-from eyes_of_gui.app.pid_panel import PidPanel
-from eyes_of_gui.app.plots import LivePlots, RangeKeeper, decimate
-from eyes_of_gui.app.readout import ReadoutPanel
+from eyes_of_gui.app.plots.live_plots import LivePlots, RangeKeeper, decimate
 from eyes_of_gui.app.theme import ThemeManager
+from eyes_of_gui.app.views.controls import ControlPanel
+from eyes_of_gui.app.views.frame_view import FrameView
+from eyes_of_gui.app.views.pid_panel import PidPanel
+from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import (
     Attitude,

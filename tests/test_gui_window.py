@@ -9,8 +9,8 @@ import pytest
 from PySide6.QtCore import QSettings, QTimer
 from PySide6.QtWidgets import QApplication
 
-from eyes_of_gui.app.main_window import MainWindow, WindowOptions
 from eyes_of_gui.app.settings_file import MARKER_KEY, settings_file_problem
+from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import (
     PROTOCOL_MAJOR,
     Attitude,

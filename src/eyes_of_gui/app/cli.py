@@ -28,9 +28,9 @@ from PySide6.QtWidgets import QApplication
 # the emulator:// scheme with pyserial.
 import eyes_of_gui.sim  # noqa: F401
 from eyes_of_gui import __version__
-from eyes_of_gui.app.main_window import MainWindow, WindowOptions
 from eyes_of_gui.app.settings_file import settings_file_problem
 from eyes_of_gui.app.startup import choose_start_target
+from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.ports import list_ports
 from eyes_of_gui.sim.config import TIMINGS
 from eyes_of_gui.sim.scene import SCENES

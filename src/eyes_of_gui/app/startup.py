@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from eyes_of_gui.app.connection_panel import DEFAULT_SCENE, DEFAULT_TIMING, emulator_url
+from eyes_of_gui.app.views.connection_panel import DEFAULT_SCENE, DEFAULT_TIMING, emulator_url
 from eyes_of_gui.protocol.ports import PortInfo
 
 

@@ -32,9 +32,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.live_view import for_live_data
-from eyes_of_gui.app.plot_items import HeadMarker, PathCurve
-from eyes_of_gui.app.ring_buffer import RingBuffer
+from eyes_of_gui.app.plots.plot_items import HeadMarker, PathCurve
+from eyes_of_gui.app.plots.ring_buffer import RingBuffer
+from eyes_of_gui.app.views.live_view import for_live_data
 from eyes_of_gui.protocol.messages import Attitude, FlowReport, FlowValid
 
 logger = logging.getLogger(__name__)

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.live_view import for_live_data
+from eyes_of_gui.app.views.live_view import for_live_data
 
 CAPTION_PADDING_PX = 4.0
 

@@ -20,7 +20,7 @@ from PySide6.QtCore import QObject, QSettings, QStandardPaths, Signal
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QFileDialog, QLabel, QMessageBox, QStatusBar, QWidget
 
-from eyes_of_gui.app.bridge import LinkBridge, LinkState
+from eyes_of_gui.app.session.bridge import LinkBridge, LinkState
 from eyes_of_gui.recording import RecordingSummary
 
 logger = logging.getLogger(__name__)

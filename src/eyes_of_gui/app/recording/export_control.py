@@ -20,8 +20,8 @@ from typing import TYPE_CHECKING
 from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressDialog
 
-from eyes_of_gui.app.recording_control import FILE_FILTER, remembered_folder
-from eyes_of_gui.app.recording_job import RecordingJob
+from eyes_of_gui.app.recording.recording_control import FILE_FILTER, remembered_folder
+from eyes_of_gui.app.recording.recording_job import RecordingJob
 from eyes_of_gui.recording.export_csv import CSV_EXPORT, export_csv
 from eyes_of_gui.recording.export_npz import NPZ_EXPORT, export_npz
 from eyes_of_gui.recording.exporting import (
@@ -33,7 +33,7 @@ from eyes_of_gui.recording.exporting import (
 )
 
 if TYPE_CHECKING:
-    from eyes_of_gui.app.main_window import MainWindow
+    from eyes_of_gui.app.window.main_window import MainWindow
 
 logger = logging.getLogger(__name__)
 

@@ -16,7 +16,7 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QMenu
 
 if TYPE_CHECKING:
-    from eyes_of_gui.app.main_window import MainWindow
+    from eyes_of_gui.app.window.main_window import MainWindow
 
 
 @dataclass

@@ -12,12 +12,12 @@ from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QByteArray, QSettings
 
-from eyes_of_gui.app.frame_view import DEFAULT_ARROW_GAIN
 from eyes_of_gui.app.settings_file import MARKER_KEY
 from eyes_of_gui.app.theme import THEMES
+from eyes_of_gui.app.views.frame_view import DEFAULT_ARROW_GAIN
 
 if TYPE_CHECKING:
-    from eyes_of_gui.app.main_window import MainWindow
+    from eyes_of_gui.app.window.main_window import MainWindow
 
 SETTINGS_VERSION = 1
 DEFAULT_SIZE = (1280, 800)

@@ -28,26 +28,26 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app import window_settings
-from eyes_of_gui.app.about import APP_TITLE, about_text, shortcuts_text
-from eyes_of_gui.app.bridge import ConnectionInfo, LinkBridge, LinkState
-from eyes_of_gui.app.command_queue import DEMO_COMMANDS, CommandQueue, resume_commands
-from eyes_of_gui.app.command_sender import CommandSender
-from eyes_of_gui.app.command_status import command_name, describe_result
-from eyes_of_gui.app.connection_panel import ConnectionPanel, describe_device
-from eyes_of_gui.app.controls import ControlPanel
-from eyes_of_gui.app.display import DEFAULT_DISPLAY_RATE_HZ, DisplayController
-from eyes_of_gui.app.export_control import ExportControl
-from eyes_of_gui.app.frame_view import FrameView
-from eyes_of_gui.app.menus import build_menus
-from eyes_of_gui.app.pid_panel import PidPanel
-from eyes_of_gui.app.plots import LivePlots
-from eyes_of_gui.app.readout import ReadoutPanel
-from eyes_of_gui.app.recording_control import RecordingControl
-from eyes_of_gui.app.recording_menu import add_recording_actions
-from eyes_of_gui.app.replay_control import ReplayControl
+from eyes_of_gui.app.plots.live_plots import LivePlots
+from eyes_of_gui.app.recording.export_control import ExportControl
+from eyes_of_gui.app.recording.recording_control import RecordingControl
+from eyes_of_gui.app.recording.replay_control import ReplayControl
+from eyes_of_gui.app.session.bridge import ConnectionInfo, LinkBridge, LinkState
+from eyes_of_gui.app.session.command_queue import DEMO_COMMANDS, CommandQueue, resume_commands
+from eyes_of_gui.app.session.command_sender import CommandSender
+from eyes_of_gui.app.session.display import DEFAULT_DISPLAY_RATE_HZ, DisplayController
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.theme import ThemeManager
+from eyes_of_gui.app.views.command_status import command_name, describe_result
+from eyes_of_gui.app.views.connection_panel import ConnectionPanel, describe_device
+from eyes_of_gui.app.views.controls import ControlPanel
+from eyes_of_gui.app.views.frame_view import FrameView
+from eyes_of_gui.app.views.pid_panel import PidPanel
+from eyes_of_gui.app.views.readout import ReadoutPanel
+from eyes_of_gui.app.window import settings as window_settings
+from eyes_of_gui.app.window.about import APP_TITLE, about_text, shortcuts_text
+from eyes_of_gui.app.window.menus import build_menus
+from eyes_of_gui.app.window.recording_menu import add_recording_actions
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import Command, GetPid, PidValues, SetTracking, Status
 

@@ -32,7 +32,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.recording_job import RecordingJob
+from eyes_of_gui.app.recording.recording_job import RecordingJob
 from eyes_of_gui.recording.analysis import ANALYSIS_METHODS, REFERENCES, FlowComparison, analyse
 
 logger = logging.getLogger(__name__)

@@ -27,13 +27,13 @@ from dataclasses import dataclass
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
-from eyes_of_gui.app.controls import ControlPanel
-from eyes_of_gui.app.flow_verdict import invalid_reason
-from eyes_of_gui.app.frame_view import FrameView
-from eyes_of_gui.app.pid_panel import PidPanel
-from eyes_of_gui.app.plots import LivePlots
-from eyes_of_gui.app.readout import LinkFigures, ReadoutPanel
-from eyes_of_gui.app.telemetry import DeviceClock, Drained, RateMeter, TelemetryStore
+from eyes_of_gui.app.plots.live_plots import LivePlots
+from eyes_of_gui.app.session.telemetry import DeviceClock, Drained, RateMeter, TelemetryStore
+from eyes_of_gui.app.views.controls import ControlPanel
+from eyes_of_gui.app.views.flow_verdict import invalid_reason
+from eyes_of_gui.app.views.frame_view import FrameView
+from eyes_of_gui.app.views.pid_panel import PidPanel
+from eyes_of_gui.app.views.readout import LinkFigures, ReadoutPanel
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.link import LinkStats
 from eyes_of_gui.protocol.messages import (

@@ -27,17 +27,17 @@ from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QDockWidget, QFileDialog, QMessageBox
 
-from eyes_of_gui.app.analysis_panel import AnalysisPanel
-from eyes_of_gui.app.recording_control import FILE_FILTER, remembered_folder
-from eyes_of_gui.app.recording_job import RecordingJob
-from eyes_of_gui.app.replay_bar import ReplayBar
+from eyes_of_gui.app.plots.analysis_panel import AnalysisPanel
+from eyes_of_gui.app.recording.recording_control import FILE_FILTER, remembered_folder
+from eyes_of_gui.app.recording.recording_job import RecordingJob
+from eyes_of_gui.app.recording.replay_bar import ReplayBar
 from eyes_of_gui.recording import RecordingFormatError, RecordingReader, ReplaySource
 from eyes_of_gui.recording.container import ReadReport
 from eyes_of_gui.recording.index import ReplayIndex
 from eyes_of_gui.recording.urlhandler.protocol_replay import Serial as ReplayPort
 
 if TYPE_CHECKING:
-    from eyes_of_gui.app.main_window import MainWindow
+    from eyes_of_gui.app.window.main_window import MainWindow
 
 logger = logging.getLogger(__name__)
 

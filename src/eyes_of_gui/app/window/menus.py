@@ -19,7 +19,7 @@ from eyes_of_gui.app.theme import THEMES
 from eyes_of_gui.protocol.messages import Direction
 
 if TYPE_CHECKING:
-    from eyes_of_gui.app.main_window import MainWindow
+    from eyes_of_gui.app.window.main_window import MainWindow
 
 ARROW_GAINS = (2.0, 4.0, 8.0, 16.0, 32.0)
 

@@ -32,7 +32,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.command_status import OUTCOME_COLOURS, describe_result
+from eyes_of_gui.app.views.command_status import OUTCOME_COLOURS, describe_result
 from eyes_of_gui.protocol.messages import (
     PID_LIMITS,
     Attitude,

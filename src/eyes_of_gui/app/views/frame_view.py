@@ -24,9 +24,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.arrow_item import VectorArrow
-from eyes_of_gui.app.frame_canvas import Caption, FrameCanvas
-from eyes_of_gui.app.pixel_image import PixelImageItem
+from eyes_of_gui.app.views.arrow_item import VectorArrow
+from eyes_of_gui.app.views.frame_canvas import Caption, FrameCanvas
+from eyes_of_gui.app.views.pixel_image import PixelImageItem
 
 logger = logging.getLogger(__name__)
 

@@ -1,0 +1,1 @@
+"""Plots: the live plots and their Qt-only items, and the Analysis tab's plot (GUI thread)."""

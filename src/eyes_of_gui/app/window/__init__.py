@@ -1,0 +1,1 @@
+"""The main window: composition, menus and actions, what is remembered, the help texts."""
