@@ -1,0 +1,360 @@
+"""The firmware's state and main loop: modes, counters, parameters, and what is due when.
+
+``Firmware`` holds what the microcontroller knows (running, flow, tracking, reference and
+calibration flags, frame and command counters, the ``PARAMS`` values) and, event by event, runs
+the parts in order: a frame ends (the readout's last pixels, STEREO_FRAME, the reference taken
+or the flow reported and the control law applied, the next frame started), an RC frame sends
+the pending setpoints, ATTITUDE and STATUS fall due. The core calls ``handle_events`` at each
+``next_event_ns`` and ``receive`` with the host's bytes. Runs on the thread that drives the
+emulator core; no threads, no clock of its own.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from eyes_of_gui import flow
+from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.sim.camera import LEFT_MOUNT, RIGHT_MOUNT, Camera, CameraRig
+from eyes_of_gui.sim.firmware.acquisition import Readout
+from eyes_of_gui.sim.firmware.commands import CommandProcessor
+from eyes_of_gui.sim.firmware.control import (
+    RcLine,
+    TrackingLaw,
+    apply_gimbal_param,
+    image_correction,
+    next_rc_frame_ns,
+)
+from eyes_of_gui.sim.firmware.flow_pipeline import FlowPipeline
+from eyes_of_gui.sim.firmware.telemetry import Transmitter, attitude_report
+from eyes_of_gui.sim.firmware.units import NS_PER_US
+from eyes_of_gui.sim.gimbal import Gimbal
+from eyes_of_gui.sim.imu import Mpu6050
+from eyes_of_gui.sim.scene import Scene
+from eyes_of_gui.sim.sensor import Adns2610
+from eyes_of_gui.sim.timing import FsmState, SensorTiming
+from eyes_of_gui.sim.uart import Uart
+
+NEVER_NS = 1 << 62
+NS_PER_MS = 1_000_000
+
+
+class Firmware:
+    """The device side of the protocol; the core calls ``handle_events`` and ``receive``."""
+
+    def __init__(self, *, timing: SensorTiming, scene: Scene, gimbal: Gimbal, imu: Mpu6050,
+                 uart: Uart, sensor_rngs: tuple[np.random.Generator, np.random.Generator],
+                 power_on_mode: str = "streaming") -> None:
+        self.timing = timing
+        self.gimbal = gimbal
+        self.imu = imu
+        width, height = timing.width, timing.height
+        self.cameras = (Camera(width, height, LEFT_MOUNT), Camera(width, height, RIGHT_MOUNT))
+        self.sensors = (Adns2610(width, height, sensor_rngs[0]),
+                        Adns2610(width, height, sensor_rngs[1]))
+        self.params: dict[int, int] = {pid: p.default for pid, p in m.PARAMS.items()}
+        for param_id, value in self.params.items():
+            apply_gimbal_param(gimbal, param_id, value)
+        self.t_ns = 0
+        self._tx = Transmitter(uart)
+        self._commands = CommandProcessor(self)
+        self._readout = Readout(timing, scene, gimbal, CameraRig(self.cameras), self.sensors)
+        self._flow = FlowPipeline()
+        self.rc_line = RcLine(gimbal)
+        self._law = TrackingLaw(gimbal, self.rc_line, fov_deg=self.cameras[0].fov_deg,
+                                width=width)
+        # Modes and flags.
+        self.running = False
+        self.flow_on = False
+        self.tracking = False
+        self.reference_set = False
+        self.calibrated = False
+        self._reference_armed = False
+        """The next frame to start becomes the reference."""
+        self._frame_is_reference = False
+        # Counters.
+        self.frame_id = 0
+        self.frames_captured = 0
+        self.frames_dropped = 0
+        self.commands_received = 0
+        self._overrun = False
+        self.last_flow: m.FlowReport | None = None
+        self.last_frame: m.StereoFrame | None = None
+        # Schedules.
+        self._next_attitude_ns = 0
+        self._next_status_ns = 0
+        self._power_on(power_on_mode)
+
+    # ------------------------------------------------------------------ inspection
+
+    @property
+    def mode(self) -> m.DeviceMode:
+        if not self.running:
+            return m.DeviceMode.IDLE
+        if self.tracking:
+            return m.DeviceMode.TRACKING
+        if self.flow_on:
+            return m.DeviceMode.FLOW
+        return m.DeviceMode.STREAMING
+
+    @property
+    def status_flags(self) -> int:
+        flags = 0
+        if self.running:
+            flags |= m.StatusFlags.RUNNING
+        if self.flow_on:
+            flags |= m.StatusFlags.FLOW_ON
+        if self.tracking:
+            flags |= m.StatusFlags.TRACKING_ON
+        if self.reference_set:
+            flags |= m.StatusFlags.REFERENCE_SET
+        if self.calibrated:
+            flags |= m.StatusFlags.CALIBRATED
+        return int(flags)
+
+    @property
+    def error_bits(self) -> int:
+        bits = 0
+        if self.sensors[0].failed:
+            bits |= m.ErrorBits.SENSOR_LEFT
+        if self.sensors[1].failed:
+            bits |= m.ErrorBits.SENSOR_RIGHT
+        if self.gimbal.at_limit:
+            bits |= m.ErrorBits.GIMBAL_LIMIT
+        if self._overrun:
+            bits |= m.ErrorBits.OVERRUN
+        return int(bits)
+
+    @property
+    def fsm_state(self) -> FsmState:
+        """The acquisition state machine's state now."""
+        if not self.running:
+            return FsmState.SENSOR_RESET
+        return self._readout.state_at(self.t_ns)
+
+    @property
+    def frame_start_ns(self) -> int:
+        return self._readout.frame_start_ns
+
+    @property
+    def pixels_read(self) -> int:
+        """Pixels of the current frame read so far."""
+        if not self.running:
+            return 0
+        return self._readout.pixels_read_by(self.t_ns)
+
+    @property
+    def streams(self) -> list[flow.StreamingFlow] | None:
+        """The per-sensor flow accumulators, brought up to date with the readout."""
+        self._read_until(self.t_ns)
+        return self._flow.streams
+
+    @property
+    def references(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return self._flow.references
+
+    @property
+    def pixel_deg(self) -> float:
+        """Angle per pixel of the control law: FOV / width."""
+        return self.cameras[0].pixel_deg
+
+    def add_listener(self, listener: Callable[[m.Message], None]) -> None:
+        """Also hand every message sent to ``listener`` (experiments record through this)."""
+        self._tx.add_listener(listener)
+
+    def fail_sensor(self, side: int) -> None:
+        """Fault injection: sensor ``side`` (0 left, 1 right) stops answering from its next
+        frame on; STATUS says so at once."""
+        self.sensors[side].failed = True
+        self.send_status()
+
+    # ------------------------------------------------------------------ schedule
+
+    @property
+    def next_event_ns(self) -> int:
+        """When the firmware next has something to do on its own."""
+        candidates = []
+        if self.running:
+            candidates.append(self._readout.frame_end_ns)
+        if self.params[m.ParamId.ATTITUDE_PERIOD_MS] > 0:
+            candidates.append(self._next_attitude_ns)
+        if self.params[m.ParamId.STATUS_PERIOD_MS] > 0:
+            candidates.append(self._next_status_ns)
+        if self.rc_line.next_frame_ns is not None:
+            candidates.append(self.rc_line.next_frame_ns)
+        return min(candidates) if candidates else NEVER_NS
+
+    @property
+    def gimbal_horizon_ns(self) -> int:
+        """How far the gimbal may run ahead: its inputs cannot change before this time.
+
+        Setpoints change only on RC frames; one is pending, or a frame end while tracking can
+        queue one for the RC frame after it. Commands arrive between core steps.
+        """
+        pending = self.rc_line.next_frame_ns
+        horizon = pending if pending is not None else NEVER_NS
+        if self.running and self.tracking:
+            horizon = min(horizon, next_rc_frame_ns(self._readout.frame_end_ns))
+        return horizon
+
+    def handle_events(self, t_ns: int) -> None:
+        """Everything due at ``t_ns`` (the gimbal has been advanced to ``t_ns``)."""
+        self.t_ns = t_ns
+        if self.running and self._readout.frame_end_ns <= t_ns:
+            self._end_frame(self._readout.frame_end_ns)
+        rc_due = self.rc_line.next_frame_ns
+        if rc_due is not None and rc_due <= t_ns:
+            self.rc_line.send()
+        period = self.params[m.ParamId.ATTITUDE_PERIOD_MS] * NS_PER_MS
+        if period > 0 and self._next_attitude_ns <= t_ns:
+            self.emit(attitude_report(self.t_ns, self.gimbal, self.imu))
+            self._next_attitude_ns = _next_tick(self._next_attitude_ns, period, t_ns)
+        period = self.params[m.ParamId.STATUS_PERIOD_MS] * NS_PER_MS
+        if period > 0 and self._next_status_ns <= t_ns:
+            self.send_status()
+            self._next_status_ns = _next_tick(self._next_status_ns, period, t_ns)
+
+    # ------------------------------------------------------------------ host side
+
+    def receive(self, t_ns: int, data: bytes) -> None:
+        """Bytes from the host, at device time ``t_ns``."""
+        self.t_ns = t_ns
+        self._commands.receive(data)
+
+    def emit(self, message: m.Message, *, droppable: bool = False) -> bool:
+        """Send ``message`` now; False when it was droppable and the buffer is full."""
+        return self._tx.send(self.t_ns, message, droppable=droppable)
+
+    def send_status(self) -> None:
+        self.emit(m.Status(
+            t_us=self.t_ns // NS_PER_US,
+            mode=int(self.mode),
+            flags=self.status_flags,
+            error_bits=self.error_bits,
+            frames_captured=self.frames_captured,
+            frames_dropped=self.frames_dropped,
+            commands_received=self.commands_received,
+            frame_period_us=self.timing.frame_ns // NS_PER_US,
+        ))
+        self._overrun = False
+
+    # ------------------------------------------------------------------ modes
+
+    def start(self) -> None:
+        """START: the sensors leave reset and the first frame begins now."""
+        self.running = True
+        self._begin_frame(self.t_ns)
+
+    def stop(self) -> None:
+        """STOP: sensors in reset, flow and tracking off (the reference is kept)."""
+        self.running = False
+        self.flow_on = False
+        self.tracking = False
+        self._reference_armed = False
+        self._frame_is_reference = False
+
+    def arm_reference(self) -> None:
+        """The next frame to start becomes the reference of both sensors."""
+        self._reference_armed = True
+
+    def start_tracking(self) -> None:
+        """Tracking on (flow too); without a reference the next frame becomes one."""
+        self.tracking = True
+        self.flow_on = True
+        if not self.reference_set and not self._frame_is_reference:
+            self._reference_armed = True
+
+    def set_param(self, param_id: int, value: int) -> None:
+        """A parameter already checked against its ``PARAMS`` range."""
+        self.params[param_id] = value
+        apply_gimbal_param(self.gimbal, param_id, value)
+
+    def _power_on(self, mode: str) -> None:
+        if mode == "idle":
+            return
+        self.start()
+        if mode in ("flow", "tracking"):
+            self.flow_on = True
+            self._reference_armed = False
+            self._frame_is_reference = True
+        if mode == "tracking":
+            self.tracking = True
+
+    # ------------------------------------------------------------------ frames
+
+    def _begin_frame(self, t_ns: int) -> None:
+        self._readout.begin(t_ns)
+        if self._reference_armed:
+            self._frame_is_reference = True
+            self._reference_armed = False
+        self._flow.begin_frame(self.flow_on and not self._frame_is_reference,
+                               self.params[m.ParamId.FLOW_DREF])
+
+    def _pixel_sink(self) -> Callable[[int, np.ndarray], None] | None:
+        return self._flow.push if self._flow.feeding else None
+
+    def _read_until(self, t_ns: int) -> None:
+        if self.running:
+            self._readout.read_until(t_ns, self._pixel_sink())
+
+    def _end_frame(self, t_end_ns: int) -> None:
+        """PROCESSING: the frame out, the reference or the flow, and the next frame."""
+        left, right = self._readout.finish(self._pixel_sink())
+        self.t_ns = t_end_ns
+        frame_id = self.frame_id
+        self.frame_id = (frame_id + 1) & 0xFFFFFFFF
+        self.frames_captured += 1
+        stereo = m.StereoFrame(frame_id, self._readout.frame_start_ns // NS_PER_US,
+                               t_end_ns // NS_PER_US, left, right)
+        self.last_frame = stereo
+        divider = self.params[m.ParamId.FRAME_STREAM_DIVIDER]
+        if divider and frame_id % divider == 0 and not self.emit(stereo, droppable=True):
+            self.frames_dropped += 1
+            self._overrun = True
+        if self._frame_is_reference:
+            self._take_reference(left.pixels, right.pixels)
+        elif self._flow.feeding:
+            self._report_flow(frame_id, t_end_ns, left.pixels, right.pixels)
+        self._begin_frame(t_end_ns)
+
+    def _take_reference(self, left: np.ndarray, right: np.ndarray) -> None:
+        self._frame_is_reference = False
+        self._flow.set_reference(left, right, self.params[m.ParamId.FLOW_DREF])
+        if not self.reference_set:
+            self.reference_set = True
+            self.send_status()
+
+    def _report_flow(self, frame_id: int, t_end_ns: int, left: np.ndarray,
+                     right: np.ndarray) -> None:
+        measured = self._flow.measure(
+            left, right, refined=self.params[m.ParamId.FLOW_METHOD] == 1,
+            dref=self.params[m.ParamId.FLOW_DREF],
+            failed=(self.sensors[0].failed, self.sensors[1].failed))
+        fx, fy = measured.fused_dx_q, measured.fused_dy_q
+        gain = self.params[m.ParamId.TRACK_GAIN_PERMILLE]
+        corr_dx, corr_dy = image_correction(fx, fy, gain) if measured.fused_valid else (0, 0)
+        d_pitch = d_yaw = 0
+        if self.tracking and measured.fused_valid:
+            d_pitch, d_yaw = self._law.correct(self.t_ns, self._readout.mid_readout_ns,
+                                               fx, fy, gain)
+        report = m.FlowReport(
+            frame_id=frame_id, t_us=t_end_ns // NS_PER_US,
+            left_dx_q=measured.left.dx_q, left_dy_q=measured.left.dy_q,
+            right_dx_q=measured.right.dx_q, right_dy_q=measured.right.dy_q,
+            fused_dx_q=fx, fused_dy_q=fy, rotation_q=measured.rotation_q,
+            valid_flags=measured.valid_flags,
+            correction_dx_q=corr_dx, correction_dy_q=corr_dy,
+            correction_pitch_cdeg=d_pitch, correction_yaw_cdeg=d_yaw,
+        )
+        self.last_flow = report
+        self.emit(report)
+
+
+def _next_tick(due_ns: int, period_ns: int, t_ns: int) -> int:
+    """The tick after ``due_ns`` on a ``period_ns`` schedule, never at or before ``t_ns``."""
+    due_ns += period_ns
+    if due_ns <= t_ns:
+        due_ns = (t_ns // period_ns + 1) * period_ns
+    return due_ns
