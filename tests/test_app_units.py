@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from eyes_of_gui.analysis.step_fit import fit_first_order
 from eyes_of_gui.app.plots.ring_buffer import RingBuffer
 from eyes_of_gui.app.session.command_queue import CommandQueue, resume_commands
 from eyes_of_gui.app.session.display import link_figures
@@ -34,7 +35,6 @@ from eyes_of_gui.protocol.messages import (
     StatusFlags,
 )
 from eyes_of_gui.protocol.ports import PortInfo
-from eyes_of_gui.step_fit import fit_first_order
 from message_factories import stereo_frame
 
 
