@@ -13,12 +13,26 @@ GUI thread and the emulator encode).
 
 from __future__ import annotations
 
-import enum
 import struct
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple, TypeVar
 
 import numpy as np
+
+# Re-exported: callers import the codes and parameters from here.
+from eyes_of_gui.protocol.codes import (  # noqa: F401
+    Axis,
+    Capability,
+    DeviceMode,
+    Direction,
+    ErrorBits,
+    FlowValid,
+    MessageType,
+    NakCode,
+    SensorFlags,
+    StatusFlags,
+)
+from eyes_of_gui.protocol.params import PARAMS, PARAMS_BY_NAME, Param, ParamId  # noqa: F401
 
 PROTOCOL_MAJOR = 1
 PROTOCOL_MINOR = 0
@@ -35,127 +49,6 @@ class PayloadError(ValueError):
     """A payload that does not hold the message its type id announces (too short, bad text)."""
 
 
-class MessageType(enum.IntEnum):
-    """Type ids: host -> device commands below 0x80; device -> host messages from 0x80.
-
-    A reply to a command has the command's id with bit 7 set (GET_PID 0x0A -> PID_VALUES 0x8A).
-    """
-
-    HELLO = 0x01
-    PING = 0x02
-    START = 0x03
-    STOP = 0x04
-    SET_REFERENCE = 0x05
-    CALIBRATE = 0x06
-    MOVE = 0x07
-    SET_TRACKING = 0x08
-    SET_PID = 0x09
-    GET_PID = 0x0A
-    GET_PARAM = 0x0B
-    SET_PARAM = 0x0C
-    HELLO_REPLY = 0x81
-    PID_VALUES = 0x8A
-    PARAM_VALUE = 0x8B
-    STEREO_FRAME = 0x90
-    FLOW = 0x91
-    ATTITUDE = 0x92
-    STATUS = 0x93
-    ACK = 0xA0
-    NAK = 0xA1
-
-
-class DeviceMode(enum.IntEnum):
-    """What the platform is doing (STATUS.mode)."""
-
-    IDLE = 0
-    STREAMING = 1
-    FLOW = 2
-    TRACKING = 3
-
-
-class StatusFlags(enum.IntFlag):
-    """STATUS.flags bits."""
-
-    RUNNING = 1
-    FLOW_ON = 2
-    TRACKING_ON = 4
-    REFERENCE_SET = 8
-    CALIBRATED = 16
-
-
-class ErrorBits(enum.IntFlag):
-    """STATUS.error_bits: conditions present now (cleared by the device when they go away)."""
-
-    SENSOR_LEFT = 1
-    SENSOR_RIGHT = 2
-    IMU = 4
-    GIMBAL_LIMIT = 8
-    OVERRUN = 16
-
-
-class FlowValid(enum.IntFlag):
-    """FLOW.valid_flags: which values of the report are meaningful."""
-
-    LEFT_VALID = 1
-    RIGHT_VALID = 2
-    FUSED_VALID = 4
-    REFERENCE_SET = 8
-
-
-class SensorFlags(enum.IntFlag):
-    """Per-sensor flags in a STEREO_FRAME, from the ADNS-2610 Pixel_Data register bits."""
-
-    SOF_SEEN = 1
-    """The first pixel read carried the start-of-frame bit (register 0x08 bit 7)."""
-    ALL_VALID = 2
-    """Every pixel read carried the data-valid bit (register 0x08 bit 6)."""
-    TIMEOUT = 4
-    """The sensor did not answer in time; the pixels are stale or zero."""
-
-
-class Capability(enum.IntFlag):
-    """HELLO_REPLY.capabilities: what this device implements."""
-
-    STEREO_FRAMES = 1
-    FLOW = 2
-    ATTITUDE = 4
-    TRACKING = 8
-    PID = 16
-    PARAMS = 32
-    REFINED_FLOW = 64
-
-
-class NakCode(enum.IntEnum):
-    """NAK.code: why a command was refused."""
-
-    UNKNOWN_COMMAND = 1
-    BAD_PAYLOAD = 2
-    OUT_OF_RANGE = 3
-    BAD_STATE = 4
-    BUSY = 5
-    UNKNOWN_PARAM = 6
-    VERSION_MISMATCH = 7
-    NOT_SUPPORTED = 8
-    INTERNAL_ERROR = 9
-
-
-class Axis(enum.IntEnum):
-    """Gimbal axes, as numbered by SET_PID / GET_PID / PID_VALUES."""
-
-    PITCH = 0
-    ROLL = 1
-    YAW = 2
-
-
-class Direction(enum.IntEnum):
-    """MOVE directions: N/S tilt the cameras up/down (pitch), E/W turn them right/left (yaw)."""
-
-    N = 0
-    S = 1
-    E = 2
-    W = 3
-
-
 class PidLimits(NamedTuple):
     """STorM32 BGC PID register ranges, in the integer steps that travel on the wire."""
 
@@ -165,66 +58,6 @@ class PidLimits(NamedTuple):
 
 
 PID_LIMITS = PidLimits()
-
-
-class ParamId(enum.IntEnum):
-    """Ids of the documented parameters (GET_PARAM / SET_PARAM)."""
-
-    FLOW_DREF = 1
-    TRACK_GAIN_PERMILLE = 2
-    SPEED_LIMIT_DPS = 3
-    PITCH_LIMIT_DEG = 4
-    ROLL_LIMIT_DEG = 5
-    YAW_LIMIT_DEG = 6
-    FRAME_STREAM_DIVIDER = 7
-    FLOW_METHOD = 8
-    ATTITUDE_PERIOD_MS = 9
-    STATUS_PERIOD_MS = 10
-
-
-@dataclass(frozen=True, slots=True)
-class Param:
-    """One documented device parameter: its id, unit and the values the device accepts."""
-
-    param_id: int
-    name: str
-    unit: str
-    minimum: int
-    maximum: int
-    default: int
-    description: str
-
-    def contains(self, value: int) -> bool:
-        """Whether ``value`` is accepted by SET_PARAM (otherwise NAK OUT_OF_RANGE)."""
-        return self.minimum <= value <= self.maximum
-
-
-PARAMS: dict[int, Param] = {
-    p.param_id: p
-    for p in (
-        Param(ParamId.FLOW_DREF, "FLOW_DREF", "px", 1, 4, 1,
-              "reference displacement dx_ref = dy_ref of the interpolation algorithm"),
-        Param(ParamId.TRACK_GAIN_PERMILLE, "TRACK_GAIN_PERMILLE", "1/1000", 0, 2000, 500,
-              "fraction of the fused flow turned into a gimbal correction per frame"),
-        Param(ParamId.SPEED_LIMIT_DPS, "SPEED_LIMIT_DPS", "deg/s", 0, 100, 40,
-              "largest gimbal setpoint speed (STorM32 RC speed limit)"),
-        Param(ParamId.PITCH_LIMIT_DEG, "PITCH_LIMIT_DEG", "deg", 0, 120, 120,
-              "pitch setpoint is clamped to +-this"),
-        Param(ParamId.ROLL_LIMIT_DEG, "ROLL_LIMIT_DEG", "deg", 0, 45, 45,
-              "roll setpoint is clamped to +-this"),
-        Param(ParamId.YAW_LIMIT_DEG, "YAW_LIMIT_DEG", "deg", 0, 180, 180,
-              "yaw setpoint is clamped to +-this"),
-        Param(ParamId.FRAME_STREAM_DIVIDER, "FRAME_STREAM_DIVIDER", "frames", 0, 100, 1,
-              "send every n-th STEREO_FRAME (0: none); flow is computed on every frame"),
-        Param(ParamId.FLOW_METHOD, "FLOW_METHOD", "enum", 0, 1, 0,
-              "0: the paper's one-step interpolation; 1: refined (accurate up to 2 px)"),
-        Param(ParamId.ATTITUDE_PERIOD_MS, "ATTITUDE_PERIOD_MS", "ms", 0, 1000, 10,
-              "ATTITUDE stream period (0: off)"),
-        Param(ParamId.STATUS_PERIOD_MS, "STATUS_PERIOD_MS", "ms", 0, 10000, 200,
-              "STATUS stream period (0: only on change)"),
-    )
-}
-PARAMS_BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS.values()}
 
 
 class Field(NamedTuple):
