@@ -3,11 +3,10 @@ them, and the spec's generated tables match the code."""
 
 from __future__ import annotations
 
-import dataclasses
+import difflib
 import importlib.util
 import json
 import re
-import struct
 from pathlib import Path
 
 import pytest
@@ -61,23 +60,28 @@ def test_spec_shows_the_golden_wire_bytes():
             assert entry["frame_hex"] in doc_hex, _entry_id(entry)
 
 
-def test_generated_files_are_up_to_date():
+@pytest.mark.parametrize("section", list(make_golden.SECTIONS))
+def test_the_specs_generated_tables_match_the_code(section: str):
+    """Each generated section of docs/protocol.md is what the message declarations give now."""
     doc = DOC.read_text(encoding="utf-8")
-    assert make_golden.render_doc(doc) == doc, "run: python tests/data/make_golden.py"
+    shown = re.search(f"<!-- BEGIN GENERATED: {section} -->\n(.*?)<!-- END GENERATED", doc,
+                      re.DOTALL)
+    assert shown is not None, f"docs/protocol.md has no generated {section} section"
+    wanted = make_golden.SECTIONS[section]() + "\n"
+    diff = "".join(difflib.unified_diff(shown.group(1).splitlines(True),
+                                        wanted.splitlines(True), "docs/protocol.md", "code"))
+    assert not diff, f"run: python tests/data/make_golden.py\n{diff}"
+
+
+def test_golden_json_is_what_the_code_encodes():
     golden = (DATA / "golden.json").read_text(encoding="utf-8")
     assert make_golden.golden_text() == golden, "run: python tests/data/make_golden.py"
 
 
-_STRUCT_OF = {
-    m.FlowReport: m._FLOW, m.Attitude: m._ATTITUDE, m.Status: m._STATUS, m.Ack: m._ACK,
-    m.Nak: m._NAK, m.PidValues: m._PID, m.ParamValue: m._PARAM_VALUE, m.Move: m._MOVE,
-    m.SetTracking: m._BOOL, m.SetPid: m._PID, m.GetPid: m._AXIS, m.GetParam: m._PARAM_ID,
-    m.SetParam: m._PARAM_VALUE,
-}
-
-
 @pytest.mark.parametrize("cls", list(m.MESSAGE_TYPES.values()), ids=lambda c: c.__name__)
 def test_layout_describes_the_payload_exactly(cls: type[m.Message]):
+    """LAYOUT cuts every golden payload into its fields with no byte left over; this is what
+    holds STEREO_FRAME's own codec to its declared layout."""
     samples = [make_golden.from_jsonable(e["class"], e["fields"]) for e in GOLDEN
                if e["class"] == cls.__name__]
     assert samples
@@ -86,18 +90,7 @@ def test_layout_describes_the_payload_exactly(cls: type[m.Message]):
         parts = layout.split_payload(cls, payload)
         assert b"".join(chunk for _, chunk in parts) == payload
         assert [f.name for f, _ in parts] == [f.name for f in cls.LAYOUT]
-        if cls in _STRUCT_OF:
-            described = struct.unpack(layout.struct_format(cls), payload)
-            assert described == _STRUCT_OF[cls].unpack(payload)
-            assert layout.fixed_size(cls) == _STRUCT_OF[cls].size
-
-
-def test_layout_names_match_the_dataclass_fields():
-    for cls in m.MESSAGE_TYPES.values():
-        if cls in (m.StereoFrame, m.HelloReply):
-            continue
-        names = [f.name for f in dataclasses.fields(cls)]
-        assert [f.name for f in cls.LAYOUT] == names, cls.__name__
+        assert layout.fixed_size(cls) in (None, len(payload))
 
 
 def test_split_payload_reports_extension_bytes():

@@ -26,7 +26,7 @@ import numpy as np
 
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
-from eyes_of_gui.protocol.layout import SCALAR_CODES, field_size, fixed_size, split_payload
+from eyes_of_gui.protocol.layout import field_size, fixed_size, split_payload
 
 ROOT = Path(__file__).resolve().parents[2]
 GOLDEN_PATH = ROOT / "tests" / "data" / "golden.json"
@@ -158,7 +158,11 @@ def _payload_size_text(cls: type[m.Message]) -> str:
     if size is not None:
         return str(size)
     if cls is m.StereoFrame:
-        return "22 + 2 * (4 + H*W) = 678 for 18x18"
+        head = sum(field_size(f, b"", 0, {}) for f in cls.LAYOUT if f.code and "." not in f.name)
+        sensor = sum(field_size(f, b"", 0, {}) for f in cls.LAYOUT
+                     if f.code and f.name.startswith("left."))
+        return (f"{head} + 2 * ({sensor} + H*W) = {m.stereo_frame_payload_bytes(18, 18)} "
+                "for 18x18")
     return "variable (text)"
 
 
@@ -276,8 +280,9 @@ def render_params() -> str:
 def _field_value_text(field: m.Field, chunk: bytes) -> str:
     if field.ctype == "text":
         return f"length {chunk[0]}, {chunk[1:].decode('utf-8')!r}"
-    if field.ctype in SCALAR_CODES:
-        (value,) = struct.unpack("<" + SCALAR_CODES[field.ctype], chunk)
+    if len(field.code) == 1:
+        # A bool shows the byte as sent, not True.
+        (value,) = struct.unpack("<" + field.code.replace("?", "B"), chunk)
         unit = f" {field.unit}" if field.unit else ""
         return f"{value}{unit}"
     return field.ctype
