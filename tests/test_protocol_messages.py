@@ -122,3 +122,14 @@ def test_commands_and_replies():
     assert m.Ping.REPLY_TYPE is None
     assert all(t < 0x80 for t in m.COMMAND_TYPES)
     assert all(issubclass(c, m.Command) for c in m.COMMAND_TYPES.values())
+
+
+def test_the_emulated_gimbal_takes_the_protocols_pid_limits():
+    from eyes_of_gui.sim.gimbal import PidGains
+
+    limits = m.PID_LIMITS
+    PidGains(limits.kp_centi_max, limits.ki_max, limits.kd_tenthousandths_max)
+    with pytest.raises(ValueError, match=str(limits.kp_centi_max)):
+        PidGains(limits.kp_centi_max + 1, 0, 0)
+    kp_field = next(f for f in m.SetPid.LAYOUT if f.name == "kp_centi")
+    assert f"0..{limits.kp_centi_max}" in kp_field.meaning

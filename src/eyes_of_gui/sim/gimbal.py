@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from eyes_of_gui.protocol.messages import PID_LIMITS
 from eyes_of_gui.sim.imu import DLPF_TIME_CONSTANT_S, LEVEL_CORRECTION_S, Mpu6050
 from eyes_of_gui.sim.linear import zoh
 
@@ -29,10 +30,6 @@ TICK_NS = 2_000_000
 """Controller period (500 Hz): fast enough for the 30-45 Hz mount resonances (exact ZOH)."""
 TICK_S = TICK_NS * 1e-9
 NOISE_BLOCK_TICKS = 4096
-
-KP_CENTI_MAX = 3000
-KI_MAX = 3200
-KD_TENTHOUSANDTHS_MAX = 8000
 
 LEAD_PER_P = 0.6317
 """Commutation lead (rad) per rad of angle error for P = 1.00."""
@@ -78,20 +75,22 @@ AXIS_PHYSICS = (PITCH_PHYSICS, ROLL_PHYSICS, YAW_PHYSICS)
 
 @dataclass(frozen=True)
 class PidGains:
-    """STorM32 PID steps: P 0..3000 = 0.00..30.00, I 0..3200, D 0..8000 = 0.0000..0.8000."""
+    """STorM32 PID steps, within the protocol's ``PID_LIMITS`` (a ValueError outside them)."""
 
     kp_centi: int
     ki: int
     kd_tenthousandths: int
 
     def __post_init__(self) -> None:
-        if not 0 <= self.kp_centi <= KP_CENTI_MAX:
-            raise ValueError(f"P must be 0..{KP_CENTI_MAX} (0.00..30.00), got {self.kp_centi}")
-        if not 0 <= self.ki <= KI_MAX:
-            raise ValueError(f"I must be 0..{KI_MAX}, got {self.ki}")
-        if not 0 <= self.kd_tenthousandths <= KD_TENTHOUSANDTHS_MAX:
+        kp_max, ki_max, kd_max = PID_LIMITS
+        if not 0 <= self.kp_centi <= kp_max:
+            raise ValueError(f"P must be 0..{kp_max} (0.00..{kp_max / 100:.2f}), got "
+                             f"{self.kp_centi}")
+        if not 0 <= self.ki <= ki_max:
+            raise ValueError(f"I must be 0..{ki_max}, got {self.ki}")
+        if not 0 <= self.kd_tenthousandths <= kd_max:
             raise ValueError(
-                f"D must be 0..{KD_TENTHOUSANDTHS_MAX} (0.0000..0.8000), got "
+                f"D must be 0..{kd_max} (0.0000..{kd_max / 10000:.4f}), got "
                 f"{self.kd_tenthousandths}"
             )
 
