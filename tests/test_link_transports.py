@@ -28,7 +28,7 @@ import serial.rfc2217
 from eyes_of_gui.protocol import framing, gathering
 from eyes_of_gui.protocol import link as link_module
 from eyes_of_gui.protocol import messages as m
-from eyes_of_gui.protocol.link import Link, RetryPolicy
+from eyes_of_gui.protocol.link import READER_THREAD_NAME, Link, RetryPolicy
 from eyes_of_gui.protocol.ports import PortInfo
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.server import serve_tcp
@@ -370,10 +370,11 @@ def test_frames_stream_and_hang_up_is_reported_as_link_loss(device, caplog):
 
 def test_reopen_finds_the_same_usb_device_at_its_new_path(pty_device, monkeypatch):
     device = pty_device
+    usb = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+    monkeypatch.setattr(link_module, "find_port", lambda path: usb)
     inbox = Inbox()
     link = _open(device, inbox)
-    usb = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
-    link._port_info = usb
+    assert link.port_info == usb
     device.hang_up()
     inbox.wait(lambda: inbox.lost)
     replugged = _serve("pty")
@@ -427,9 +428,10 @@ def test_reopen_says_when_another_device_took_the_port(pty_device, monkeypatch, 
 
 def test_reopen_while_unplugged_is_a_one_line_error(pty_device, monkeypatch):
     device = pty_device
+    usb = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
+    monkeypatch.setattr(link_module, "find_port", lambda path: usb)
     inbox = Inbox()
     link = _open(device, inbox, handshake=False)
-    link._port_info = PortInfo(device.url, "STM32 STLink", 0x0483, 0x374B, "066DFF", True)
     device.hang_up()
     inbox.wait(lambda: inbox.lost)
     monkeypatch.setattr(link_module, "find_same_device", lambda known: None)
@@ -485,9 +487,9 @@ def test_a_command_cuts_the_quiet_wait_short(quiet, device):
     assert (result.outcome, result.attempts) == ("ack", 1)
     device.write(QUIET_STATUS)
     inbox.wait(lambda: inbox.count(m.Status) == 2)
-    reader = link._thread
+    (reader,) = [t for t in threading.enumerate() if t.name == READER_THREAD_NAME]
     link.close()
-    assert reader is not None and not reader.is_alive()
+    assert not reader.is_alive()
 
 
 def test_what_follows_a_frame_is_not_held_back(device, monkeypatch):
