@@ -8,8 +8,9 @@ import subprocess
 import sys
 
 import pytest
+from PIL import Image
 
-from eyes_of_gui.sim import experiments
+from eyes_of_gui.sim import experiment_plots, experiments
 from eyes_of_gui.sim.__main__ import main
 from eyes_of_gui.sim.experiments import ExperimentResult
 
@@ -76,13 +77,13 @@ def test_results_write_csv_and_summaries(tmp_path):
     assert "211.3" in table and "4.732" in table and "450" in table
 
 
-def test_every_experiment_is_drawn_as_a_png(qapp, tmp_path):
-    from eyes_of_gui import experiment_plots
-
+def test_every_experiment_is_drawn_as_a_png(tmp_path):
     for name in experiments.NAMES:
         path = experiment_plots.save_png(_result(name), tmp_path / f"{name}.png")
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert path.stat().st_size > 10_000
+        with Image.open(path) as image:
+            assert image.size == (1200, 480 if name == "step" else 960)
 
 
 def test_experiment_command_writes_files_and_prints_the_comparison(tmp_path):
@@ -94,7 +95,8 @@ def test_experiment_command_writes_files_and_prints_the_comparison(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert "yaw time constant" in done.stdout and "154" in done.stdout
-    assert (out / "step.png").exists()
+    with Image.open(out / "step.png") as image:
+        assert image.format == "PNG" and image.size == (1200, 480)
     assert (out / "step_summary.csv").exists()
     assert (out / "step_response.csv").exists()
 

@@ -11,7 +11,6 @@ The options are those of the ``emulator://`` URL (``--seed N``, ``--timing paper
 from __future__ import annotations
 
 import argparse
-import importlib
 import logging
 import signal
 import sys
@@ -130,9 +129,10 @@ def run_experiment(argv: Sequence[str]) -> int:
     try:
         written = result.write_csv(args.out)
         if not args.no_plot:
-            # Drawing needs Qt (pyqtgraph offscreen); the emulator itself stays Qt-free.
-            plots = importlib.import_module("eyes_of_gui.experiment_plots")
-            written.append(plots.save_png(result, args.out / f"{result.name}.png"))
+            # matplotlib takes longer to import than the emulator to start: only when drawing.
+            from eyes_of_gui.sim import experiment_plots  # noqa: PLC0415
+
+            written.append(experiment_plots.save_png(result, args.out / f"{result.name}.png"))
     except OSError as exc:
         print(f"eyes-of-emulator: cannot write results to {args.out}: {exc}", file=sys.stderr)
         return 1

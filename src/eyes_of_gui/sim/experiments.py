@@ -5,7 +5,7 @@ commands it through the protocol where the platform offers a command, and measur
 protocol too: everything comes from the decoded ATTITUDE, FLOW and STEREO_FRAME streams, the
 scene's ground truth being used only for the tracking error. A result holds a summary (each
 figure next to the paper's, with the tolerance the tests hold it to) and time series, written
-as CSV files; ``eyes_of_gui.experiment_plots`` draws the PNG (with Qt, outside this package).
+as CSV files; ``sim.experiment_plots`` draws the PNG (matplotlib, no Qt).
 
 - ``step``: a unit step on each axis (paper Fig. 14): fitted first-order time constant,
   overshoot.
@@ -33,6 +33,7 @@ import numpy as np
 from eyes_of_gui.analysis.step_fit import fit_first_order
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.sim.camera import FOV_DEG
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import NS_PER_S, Emulator
 from eyes_of_gui.sim.gimbal import GimbalAxis
@@ -48,6 +49,11 @@ PAPER_YAW_TAU_MS = 154.0
 TRACKED_ERROR_PX = 2.0
 """A target counts as tracked while it stays within this many pixels of where it started."""
 NAMES = ("step", "rhombus", "timing", "track")
+
+
+def tracked_error_limit_deg(config: EmulatorConfig) -> float:
+    """``TRACKED_ERROR_PX`` in degrees, at the nominal pixel angle FOV / width."""
+    return TRACKED_ERROR_PX * (FOV_DEG / config.sensor_timing().width)
 
 
 @dataclass(frozen=True)
@@ -395,8 +401,7 @@ def run_track(seed: int = 1, speeds_dps: Sequence[float] | None = None, extent_d
     config = EmulatorConfig(seed=seed, scene=SceneOptions(name="walker"))
     result = ExperimentResult("track", "Tracking a person crossing the field at 1.5 m",
                               config=config.to_query())
-    pixel_deg = 100.0 / config.sensor_timing().width
-    limit_deg = TRACKED_ERROR_PX * pixel_deg
+    limit_deg = tracked_error_limit_deg(config)
     distance = config.scene.distance_m
     variants = (("paper method, gain 0.5", None, None), ("refined method, gain 1.0", 1000, 1))
     sweep: dict[str, list[float]] = {"speed_dps": [float(s) for s in speeds_dps]}
