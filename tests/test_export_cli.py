@@ -16,8 +16,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eyes_of_gui.export import EXIT_BAD_RECORDING, EXIT_OK, EXIT_OUTPUT, EXIT_USAGE, main
 from eyes_of_gui.recording import synthetic
+from eyes_of_gui.recording.__main__ import (
+    EXIT_BAD_RECORDING,
+    EXIT_OK,
+    EXIT_OUTPUT,
+    EXIT_USAGE,
+    main,
+)
 from eyes_of_gui.recording.export_npz import load_npz
 from folder_snapshot import snapshot
 
@@ -80,7 +86,7 @@ def test_bad_inputs_say_what_is_wrong(tmp_path, recording, capsys):
 
 def test_runs_as_a_module(recording):
     result = subprocess.run(
-        [sys.executable, "-m", "eyes_of_gui.export", str(recording), "--info"],
+        [sys.executable, "-m", "eyes_of_gui.recording", str(recording), "--info"],
         capture_output=True, text=True, check=False,
     )
     assert result.returncode == EXIT_OK, result.stderr
@@ -197,7 +203,7 @@ def test_a_full_disk_leaves_the_folder_as_it_was(tmp_path, recording, case):
     if replacing:
         assert main([str(recording), *args, "--out", str(out)]) == EXIT_OK
     before = snapshot(folder)
-    command = [sys.executable, "-m", "eyes_of_gui.export", str(recording), *args, "--out",
+    command = [sys.executable, "-m", "eyes_of_gui.recording", str(recording), *args, "--out",
                str(out), *(["--force"] if replacing else [])]
     result = subprocess.run(command, capture_output=True, text=True, check=False,
                             preexec_fn=_files_at_most(limit))

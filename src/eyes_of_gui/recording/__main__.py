@@ -1,4 +1,5 @@
-"""``eyes-of-export``: a recording to CSV or NPZ, or its flow recomputed and compared.
+"""``eyes-of-export`` (``python -m eyes_of_gui.recording``): a recording to CSV or NPZ, or its
+flow recomputed and compared.
 
     eyes-of-export run.eofrec --to csv [--out DIR] [--force]
     eyes-of-export run.eofrec --to npz [--out FILE.npz] [--compress] [--force]
@@ -12,7 +13,7 @@ not a readable recording, 2 bad arguments, 3 the output could not be written.
 ``--force`` replaces only an earlier output of ours of the same kind (``recording.exporting``);
 anything else at ``--out``, and the recording itself, is refused in one line (exit 3).
 
-Runs on the main thread of its own process; the work is in ``eyes_of_gui.recording``.
+Runs on the main thread of its own process; the work is in the modules of this package.
 """
 
 from __future__ import annotations
