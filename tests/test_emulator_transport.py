@@ -16,7 +16,7 @@ from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.errors import PortOpenError, PortProblem
 from eyes_of_gui.protocol.link import Link
 from eyes_of_gui.protocol.transports import open_transport
-from eyes_of_gui.sim.config import EmulatorConfig, FaultConfig
+from eyes_of_gui.sim.config import SCENES, TIMINGS, EmulatorConfig, FaultConfig, emulator_url
 from eyes_of_gui.sim.core import Emulator
 from eyes_of_gui.sim.uart import Uart
 
@@ -242,10 +242,20 @@ def test_reading_the_uart_in_any_chunks_gives_the_same_bytes(chunks, seed):
 
 
 @settings(deadline=None, max_examples=25)
-@given(seed=st.integers(0, 10**6), scene=st.sampled_from(["lab", "walker", "sun"]),
+@given(seed=st.integers(0, 10**6), scene=st.sampled_from(SCENES),
        speed=st.sampled_from(["1.0", "2.5", "max"]), corrupt=st.floats(0, 0.01),
-       timing=st.sampled_from(["paper", "fast"]))
+       timing=st.sampled_from(TIMINGS))
 def test_options_survive_a_round_trip_through_the_url(seed, scene, speed, corrupt, timing):
     config = EmulatorConfig.from_query(
         f"seed={seed}&scene={scene}&speed={speed}&corrupt={corrupt!r}&timing={timing}")
     assert EmulatorConfig.from_query(config.to_query()) == config
+
+
+@pytest.mark.parametrize("scene", SCENES)
+@pytest.mark.parametrize("timing", TIMINGS)
+def test_emulator_url_opens_the_scene_and_timing_it_names(scene, timing):
+    url = emulator_url(scene, timing, seed=4)
+    assert url == f"emulator://?seed=4&timing={timing}&scene={scene}"
+    config = EmulatorConfig.from_url(url)
+    assert (config.scene.name, config.timing, config.seed) == (scene, timing, 4)
+    assert EmulatorConfig.from_url(emulator_url()) == EmulatorConfig()

@@ -3,7 +3,9 @@
 ``emulator://?seed=1&timing=paper&scene=walker`` and ``eyes-of-emulator --seed 1 --timing
 paper --scene walker`` mean the same thing; ``OPTIONS`` lists every key with its parser and
 meaning (``docs/emulator.md`` has the same table). Unknown keys and bad values raise
-``ValueError`` naming the key and what it accepts. Pure values, any thread.
+``ValueError`` naming the key and what it accepts. The choices a host offers (``SCENES``,
+``TIMINGS``), their defaults and ``emulator_url`` are here too, so the app and the CLI build
+the same URLs. Pure values, any thread.
 """
 
 from __future__ import annotations
@@ -12,15 +14,31 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
-from urllib.parse import parse_qsl, urlsplit
+from urllib.parse import parse_qsl, urlencode, urlsplit
 
-from eyes_of_gui.sim.scene import SCENES, SceneOptions
+from eyes_of_gui.sim.scene import DEFAULT_SCENE, SCENES, SceneOptions
 from eyes_of_gui.sim.targets import PATHS
-from eyes_of_gui.sim.timing import FAST_DEFAULT_FPS, SensorTiming, fast_timing, paper_timing
+from eyes_of_gui.sim.timing import (
+    ADNS2610_SIZE,
+    FAST_DEFAULT_FPS,
+    SensorTiming,
+    fast_timing,
+    paper_timing,
+)
 
+SCHEME = "emulator"
 TIMINGS = ("paper", "fast")
+DEFAULT_TIMING = "paper"
+DEFAULT_SEED = 1
 POWER_ON_MODES = ("idle", "streaming", "flow", "tracking")
 DEFAULT_BAUD = 921_600
+
+
+def emulator_url(scene: str = DEFAULT_SCENE, timing: str = DEFAULT_TIMING,
+                 seed: int = DEFAULT_SEED) -> str:
+    """``emulator://?seed=1&timing=paper&scene=lab``: an emulated platform looking at ``scene``
+    with the ``timing`` profile. The values are not checked here; opening the URL does."""
+    return f"{SCHEME}://?{urlencode({'seed': seed, 'timing': timing, 'scene': scene})}"
 
 
 SENSOR_SIDES: dict[str, tuple[int, ...]] = {"left": (0,), "right": (1,), "both": (0, 1)}
@@ -66,11 +84,11 @@ class FaultConfig:
 class EmulatorConfig:
     """Everything that makes one emulated platform; ``from_query`` parses the URL form."""
 
-    seed: int = 1
-    timing: str = "paper"
+    seed: int = DEFAULT_SEED
+    timing: str = DEFAULT_TIMING
     fps: float = FAST_DEFAULT_FPS
-    width: int = 18
-    height: int = 18
+    width: int = ADNS2610_SIZE
+    height: int = ADNS2610_SIZE
     scene: SceneOptions = field(default_factory=SceneOptions)
     mode: str = "streaming"
     baud: int = DEFAULT_BAUD
@@ -84,8 +102,9 @@ class EmulatorConfig:
             raise ValueError(f"timing must be one of {', '.join(TIMINGS)}, got {self.timing!r}")
         if self.mode not in POWER_ON_MODES:
             raise ValueError(f"mode must be one of {', '.join(POWER_ON_MODES)}, got {self.mode!r}")
-        if self.timing == "paper" and (self.width, self.height) != (18, 18):
-            raise ValueError("timing=paper is the 18x18 ADNS-2610; use timing=fast for other sizes")
+        if self.timing == "paper" and (self.width, self.height) != (ADNS2610_SIZE,) * 2:
+            raise ValueError(f"timing=paper is the {ADNS2610_SIZE}x{ADNS2610_SIZE} ADNS-2610; "
+                             "use timing=fast for other sizes")
         self.sensor_timing()
 
     def sensor_timing(self) -> SensorTiming:
@@ -97,7 +116,7 @@ class EmulatorConfig:
     def from_url(cls, url: str) -> EmulatorConfig:
         """Parse ``emulator://?key=value&...`` (the host part, if any, is ignored)."""
         parts = urlsplit(url)
-        if parts.scheme.lower() != "emulator":
+        if parts.scheme.lower() != SCHEME:
             raise ValueError(f"not an emulator:// URL: {url!r}")
         return cls.from_query(parts.query)
 

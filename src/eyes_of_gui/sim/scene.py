@@ -20,6 +20,7 @@ from eyes_of_gui.sim.panorama import Panorama, load_image, procedural
 from eyes_of_gui.sim.targets import LightSource, Trajectory, Walker
 
 SCENES = ("lab", "walker", "sun")
+DEFAULT_SCENE = "lab"
 SUN_DISTANCE_M = 1.0e9
 PIXEL_MARGIN_DEG = 12.0
 """A pixel's rays reach this far from its middle one (1.2 px of a 100 deg, 18 px camera)."""
@@ -31,7 +32,7 @@ _RAD = np.pi / 180.0
 class SceneOptions:
     """Everything that selects and shapes a scene (the ``scene``/``path``/... URL options)."""
 
-    name: str = "lab"
+    name: str = DEFAULT_SCENE
     path: str | None = None
     """Target trajectory; None takes the scene's own (walker: walk, sun: sinusoid)."""
     distance_m: float = 1.5
