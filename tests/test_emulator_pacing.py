@@ -10,22 +10,25 @@ from eyes_of_gui.sim.config import EmulatorConfig
 
 
 class FakeWallClock:
+    """A wall clock the test moves by hand (``now_ns``), given to the device it paces."""
+
     def __init__(self) -> None:
         self.now_ns = 1_000_000_000
 
     def __call__(self) -> int:
         return self.now_ns
 
+    def device(self, query: str) -> pacing.WallClockDevice:
+        return pacing.WallClockDevice(EmulatorConfig.from_query(query), wall_clock_ns=self)
+
 
 @pytest.fixture
-def wall(monkeypatch):
-    clock = FakeWallClock()
-    monkeypatch.setattr(pacing.time, "monotonic_ns", clock)
-    return clock
+def wall():
+    return FakeWallClock()
 
 
 def test_keeps_up_with_the_wall_clock_when_it_can(wall):
-    device = pacing.WallClockDevice(EmulatorConfig.from_query("seed=1&timing=paper"))
+    device = wall.device("seed=1&timing=paper")
     start_ns = device.emulator.t_ns
     wall.now_ns += 50_000_000
     device.sync()
@@ -34,7 +37,7 @@ def test_keeps_up_with_the_wall_clock_when_it_can(wall):
 
 
 def test_a_long_stall_costs_one_bounded_step_and_is_counted_as_slip(wall):
-    device = pacing.WallClockDevice(EmulatorConfig.from_query("seed=1&timing=paper"))
+    device = wall.device("seed=1&timing=paper")
     start_ns = device.emulator.t_ns
     wall.now_ns += 10_000_000_000
     device.sync()
@@ -46,8 +49,7 @@ def test_a_long_stall_costs_one_bounded_step_and_is_counted_as_slip(wall):
 
 
 def test_unplug_counts_device_time_not_slipped_wall_time(wall):
-    config = EmulatorConfig.from_query("seed=1&timing=paper&unplug_after=0.25")
-    device = pacing.WallClockDevice(config)
+    device = wall.device("seed=1&timing=paper&unplug_after=0.25")
     start_ns = device.emulator.t_ns
     wall.now_ns += 10_000_000_000
     device.sync()  # 0.1 device s, although 10 wall s went by

@@ -169,15 +169,13 @@ def test_tap_passes_through_when_not_recording_and_records_only_while_attached(t
 
 
 def test_a_failing_disk_stops_the_recording_not_the_link(tmp_path, monkeypatch):
+    disk = SmallDisk()
+    disk.install(monkeypatch)
     device = FakeDevice()
     tap = RecordingTransport(device)
     recorder = Recorder(tap)
     recorder.start(tmp_path / "full.eofrec")
-
-    def disk_full(self, blob):
-        raise OSError(28, "No space left on device")
-
-    monkeypatch.setattr(RecordingWriter, "_write", disk_full)
+    disk.capacity = disk.used  # full from the first record on
     device.push(Ping())
     assert tap.read(tap.in_waiting)
     assert not recorder.is_recording

@@ -4,9 +4,9 @@ A ``WallClockDevice`` maps wall time to device time (``speed`` device seconds pe
 catches the emulator up whenever it is asked for bytes, says how long to wait for the next one,
 kills a sensor after ``dead_after`` and pulls the cable after ``unplug_after`` device seconds
 (both counted from opening). ``speed=max`` (infinite) drives the device as fast as the host
-consumes: when nothing is left to read, device time jumps to the next output. Used by the
-``emulator://`` transport and by the pty and TCP servers; it belongs to one thread at a time
-(callers lock).
+consumes: when nothing is left to read, device time jumps to the next output. The wall clock
+is ``time.monotonic_ns`` unless another is given. Used by the ``emulator://`` transport and by
+the pty and TCP servers; it belongs to one thread at a time (callers lock).
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import NS_PER_S, Emulator
@@ -36,13 +37,15 @@ class UnpluggedError(Exception):
 class WallClockDevice:
     """An ``Emulator`` that keeps up with the wall clock."""
 
-    def __init__(self, config: EmulatorConfig, *, boot_ns: int = BOOT_BEFORE_OPEN_NS) -> None:
+    def __init__(self, config: EmulatorConfig, *, boot_ns: int = BOOT_BEFORE_OPEN_NS,
+                 wall_clock_ns: Callable[[], int] = time.monotonic_ns) -> None:
         self.config = config
         self.emulator = Emulator(config)
         self.emulator.advance_to(boot_ns)
         self.emulator.read()
+        self._wall_clock_ns = wall_clock_ns
         self._device_origin_ns = self.emulator.t_ns
-        self._wall_origin_ns = time.monotonic_ns()
+        self._wall_origin_ns = wall_clock_ns()
         self._slip_ns = 0
         self._sensors_dead = False
         self.unplugged = False
@@ -55,7 +58,7 @@ class WallClockDevice:
         """Device time that corresponds to the wall clock now."""
         if self.as_fast_as_possible:
             return self.emulator.t_ns
-        elapsed = time.monotonic_ns() - self._wall_origin_ns
+        elapsed = self._wall_clock_ns() - self._wall_origin_ns
         return self._device_origin_ns + round(elapsed * self.config.speed) - self._slip_ns
 
     @property
