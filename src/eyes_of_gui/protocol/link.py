@@ -1,8 +1,9 @@
 """The Link: one transport, one reader thread, a handshake, and acknowledged commands.
 
 Threads. The reader thread (``eyes-of-link-reader``) reads the transport with a short timeout,
-decodes, matches ACK/NAK to pending commands, retransmits commands whose ACK is overdue, and hands
-every message to ``on_message``; a port error ends it and is reported once through ``on_lost``.
+decodes, matches ACK/NAK to the commands in flight, sends again those whose ACK is overdue (both
+kept by ``commands.CommandTable``), and hands every message to ``on_message``; a port error ends
+it and is reported once through ``on_lost``. ``handshake.py`` judges the device's HELLO_REPLY.
 Each read takes whatever has arrived, on any pyserial transport (``reading.py``: ``in_waiting``
 is not taken as a count where it may not be one); after a small read it lets bytes gather before
 reading again (``gathering.py`` says how long).
@@ -21,11 +22,11 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Future
 from dataclasses import dataclass
-from typing import Literal
 
 import serial
 
 from eyes_of_gui.protocol import framing
+from eyes_of_gui.protocol.commands import CommandResult, CommandTable, Outcome, RetryPolicy
 from eyes_of_gui.protocol.errors import (
     PortOpenError,
     PortProblem,
@@ -34,17 +35,14 @@ from eyes_of_gui.protocol.errors import (
     open_hint,
 )
 from eyes_of_gui.protocol.gathering import ROUTINE_MESSAGES, GatherPolicy
+from eyes_of_gui.protocol.handshake import hello, hello_verdict
 from eyes_of_gui.protocol.identity import DeviceIdentity, device_change
 from eyes_of_gui.protocol.messages import (
-    PROTOCOL_MAJOR,
-    PROTOCOL_MINOR,
     Ack,
     Command,
-    Hello,
     HelloReply,
     Message,
     Nak,
-    NakCode,
     StereoFrame,
 )
 from eyes_of_gui.protocol.ports import PortInfo, find_port, find_same_device
@@ -63,53 +61,9 @@ from eyes_of_gui.protocol.transports import (
 
 logger = logging.getLogger(__name__)
 
-Outcome = Literal["ack", "nak", "timeout", "closed"]
-
 READER_THREAD_NAME = "eyes-of-link-reader"
 WRITE_TIMEOUT_S = 0.5
 """A write that can't complete in this time means the port is wedged (reported as loss)."""
-
-
-@dataclass(frozen=True)
-class RetryPolicy:
-    """How long to wait for an ACK, and how often to send a command again (same seq).
-
-    Attempt ``n`` (0-based) waits ``ack_timeout_s * backoff ** n``; the defaults give up after
-    0.1 + 0.2 + 0.4 + 0.8 = 1.5 s.
-    """
-
-    ack_timeout_s: float = 0.1
-    backoff: float = 2.0
-    max_attempts: int = 4
-
-    def timeout_for(self, attempt: int) -> float:
-        return self.ack_timeout_s * self.backoff ** attempt
-
-    @property
-    def total_s(self) -> float:
-        return sum(self.timeout_for(n) for n in range(self.max_attempts))
-
-
-@dataclass(frozen=True)
-class CommandResult:
-    """What became of one command.
-
-    ``outcome``: "ack", "nak" (``code`` is a ``NakCode``), "timeout" (no answer after every
-    attempt) or "closed" (the link closed or was lost before an answer). ``rtt_s`` is the time
-    from the first transmission to the answer. ``reply`` is the message the device sent just
-    before the ACK when the command has one (``Command.REPLY_TYPE``), e.g. a ``ParamValue``.
-    """
-
-    command: Command
-    outcome: Outcome
-    code: int | None
-    attempts: int
-    rtt_s: float | None
-    reply: Message | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.outcome == "ack"
 
 
 @dataclass(frozen=True)
@@ -126,16 +80,6 @@ class LinkStats:
     callback_errors: int
     bytes_written: int
     last_rx_monotonic_s: float | None
-
-
-@dataclass
-class _Pending:
-    command: Command
-    seq: int
-    future: Future[CommandResult]
-    first_sent_s: float
-    deadline_s: float
-    attempts: int = 1
 
 
 class Link:
@@ -171,15 +115,12 @@ class Link:
         self._on_lost = on_lost
         self._handshake = handshake
         self._host_name = host_name
-        self._retry = retry or RetryPolicy()
+        self._commands = CommandTable(retry or RetryPolicy())
         self._read_timeout_s = read_timeout_s
         self._decoder = framing.StreamDecoder()
         self._gathering = GatherPolicy()
-        self._lock = threading.Lock()
         self._write_lock = threading.Lock()
-        self._pending: dict[int, _Pending] = {}
-        self._next_seq = 0
-        self._last_reply: Message | None = None
+        self._last_message: Message | None = None
         self._stop = threading.Event()
         self._nudge = threading.Event()
         """Set to end the reader's gathering wait early (a command went out, or closing)."""
@@ -195,10 +136,7 @@ class Link:
         self.lost_reason: str | None = None
         """Why the link was lost (None while open or after a clean close)."""
         self.lost_problem: PortProblem | None = None
-        self._counts = dict.fromkeys(
-            ("commands_sent", "retransmits", "acks", "naks", "timeouts", "stale_answers",
-             "callback_errors", "bytes_written"), 0,
-        )
+        self._counts = dict.fromkeys(("callback_errors", "bytes_written"), 0)
         self._last_rx_s: float | None = None
         self._callback_error_logged = False
 
@@ -236,6 +174,7 @@ class Link:
         return LinkStats(
             decoder=dataclasses.replace(self._decoder.stats),
             last_rx_monotonic_s=self._last_rx_s,
+            **self._commands.counts,
             **self._counts,
         )
 
@@ -266,6 +205,7 @@ class Link:
         self.lost_problem = None
         self._device_info = None
         self._open = True
+        self._commands.accept()
         self._thread = threading.Thread(
             target=self._read_loop, args=(transport,), name=READER_THREAD_NAME, daemon=True
         )
@@ -354,22 +294,12 @@ class Link:
         """
         if not isinstance(command, Command):
             raise TypeError(f"{type(command).__name__} is not a command")
-        future: Future[CommandResult] = Future()
-        future.set_running_or_notify_cancel()
-        with self._lock:
-            if not self._open:
-                future.set_result(CommandResult(command, "closed", None, 0, None))
-                return future
-            seq = self._next_seq
-            self._next_seq = (seq + 1) & 0xFFFF
-            if seq in self._pending:
-                # 65536 commands in flight can't happen with bounded retries; keep the map sane.
-                self._finish(self._pending.pop(seq), "timeout", None)
-            now = time.monotonic()
-            self._pending[seq] = _Pending(
-                command, seq, future, now, now + self._retry.timeout_for(0)
-            )
-            self._counts["commands_sent"] += 1
+        added = self._commands.add(command)
+        if added is None:
+            closed: Future[CommandResult] = Future()
+            closed.set_result(CommandResult(command, "closed", None, 0, None))
+            return closed
+        seq, future = added
         self._write(framing.encode(command, seq))
         self._nudge.set()
         return future
@@ -383,7 +313,8 @@ class Link:
         if threading.current_thread() is self._thread:
             raise RuntimeError("request() from the reader thread would wait for itself")
         future = self.send(command)
-        wait_s = self._retry.total_s + 2 * self._read_timeout_s if timeout_s is None else timeout_s
+        retry_s = self._commands.retry.total_s
+        wait_s = retry_s + 2 * self._read_timeout_s if timeout_s is None else timeout_s
         try:
             return future.result(timeout=wait_s)
         except concurrent.futures.TimeoutError:
@@ -392,36 +323,12 @@ class Link:
     # ------------------------------------------------------------------ internals
 
     def _do_handshake(self) -> HelloReply | None:
-        hello = Hello(PROTOCOL_MAJOR, PROTOCOL_MINOR, self._host_name)
-        result = self.request(hello)
-        reply = result.reply if isinstance(result.reply, HelloReply) else None
-        if result.outcome == "nak" and result.code == NakCode.VERSION_MISMATCH:
+        try:
+            self._device_info = hello_verdict(self.name, self.request(hello(self._host_name)))
+        except ProtocolVersionError:
             self.close()
-            raise ProtocolVersionError(
-                f"{self.name} refused protocol {PROTOCOL_MAJOR}.{PROTOCOL_MINOR}; "
-                "update this program or the firmware so their major versions match"
-            )
-        if reply is None:
-            logger.warning(
-                "%s: no HELLO_REPLY (%s after %d attempts); continuing without device info",
-                self.name, result.outcome if result.outcome != "nak" else
-                f"NAK {result.code}", result.attempts,
-            )
-            return None
-        if reply.protocol_major != PROTOCOL_MAJOR:
-            self.close()
-            raise ProtocolVersionError(
-                f"{self.name} speaks protocol {reply.protocol_major}.{reply.protocol_minor}, "
-                f"this program {PROTOCOL_MAJOR}.{PROTOCOL_MINOR}: update "
-                + ("this program" if reply.protocol_major > PROTOCOL_MAJOR else "the firmware")
-            )
-        self._device_info = reply
-        logger.info(
-            "%s: %s firmware %s, protocol %d.%d, %d sensors %dx%d",
-            self.name, reply.device_name, reply.firmware_version, reply.protocol_major,
-            reply.protocol_minor, reply.sensor_count, reply.sensor_width, reply.sensor_height,
-        )
-        return reply
+            raise
+        return self._device_info
 
     def _set_write_timeout(self, transport: serial.SerialBase) -> None:
         """Bound every write by ``WRITE_TIMEOUT_S`` where the transport can (opening thread).
@@ -461,8 +368,8 @@ class Link:
                 self._lost(exc)
                 return
             if not data:
-                if self._pending:
-                    self._check_deadlines()
+                if self._commands:
+                    self._resend_due()
                 continue
             now_s = self._last_rx_s = time.monotonic()
             routine_only = True
@@ -473,8 +380,8 @@ class Link:
                 if isinstance(message, StereoFrame):
                     gathering.note_frame(now_s)
                 self._dispatch(message)
-            if self._pending:
-                self._check_deadlines()
+            if self._commands:
+                self._resend_due()
             # Cleared first: a command or a close from here on ends the wait; one that came
             # before is seen below (a command makes the wait short, a close ends the loop).
             nudge.clear()
@@ -482,20 +389,20 @@ class Link:
                 break
             wait_s = gathering.wait_s(now_s, len(data), routine_only=routine_only,
                                       partial=decoder.partial,
-                                      awaiting_answer=bool(self._pending))
+                                      awaiting_answer=bool(self._commands))
             if wait_s:
                 nudge.wait(wait_s)
 
     def _dispatch(self, message: Message) -> None:
         if isinstance(message, (Ack, Nak)):
-            self._answer(message)
-        elif isinstance(message, HelloReply):
-            self._last_reply = message
-            # The device bounds what it sends; never shrink below the default, so a device that
-            # under-declares still gets its frames through.
-            self._decoder.max_payload = max(framing.DEFAULT_MAX_PAYLOAD, message.max_payload)
+            self._commands.answer(message, self._last_message)
+            self._last_message = None
         else:
-            self._last_reply = message
+            if isinstance(message, HelloReply):
+                # The device bounds what it sends; never shrink below the default, so a device
+                # that under-declares still gets its frames through.
+                self._decoder.max_payload = max(framing.DEFAULT_MAX_PAYLOAD, message.max_payload)
+            self._last_message = message
         try:
             self._on_message(message)
         except Exception:
@@ -504,55 +411,10 @@ class Link:
                 self._callback_error_logged = True
                 logger.exception("%s: on_message raised (logged once, counted)", self.name)
 
-    def _answer(self, answer: Ack | Nak) -> None:
-        with self._lock:
-            pending = self._pending.get(answer.command_seq)
-            if pending is None or answer.command_type != pending.command.TYPE_ID:
-                self._counts["stale_answers"] += 1
-                return
-            del self._pending[answer.command_seq]
-        reply_type = pending.command.REPLY_TYPE
-        reply = self._last_reply
-        if reply_type is None or not isinstance(reply, reply_type):
-            reply = None
-        self._last_reply = None
-        if isinstance(answer, Ack):
-            self._counts["acks"] += 1
-            self._finish(pending, "ack", None, reply)
-        else:
-            self._counts["naks"] += 1
-            self._finish(pending, "nak", answer.code, reply)
-
-    def _check_deadlines(self) -> None:
-        now = time.monotonic()
-        resend: list[_Pending] = []
-        with self._lock:
-            for seq, pending in list(self._pending.items()):
-                if now < pending.deadline_s:
-                    continue
-                if pending.attempts >= self._retry.max_attempts:
-                    del self._pending[seq]
-                    self._counts["timeouts"] += 1
-                    self._finish(pending, "timeout", None)
-                    continue
-                pending.deadline_s = now + self._retry.timeout_for(pending.attempts)
-                pending.attempts += 1
-                self._counts["retransmits"] += 1
-                resend.append(pending)
-        for pending in resend:
-            logger.debug("%s: no answer to seq %d, attempt %d", self.name, pending.seq,
-                         pending.attempts)
-            self._write(framing.encode(pending.command, pending.seq,
-                                       flags=framing.FLAG_RETRANSMIT))
-
-    @staticmethod
-    def _finish(pending: _Pending, outcome: Outcome, code: int | None,
-                reply: Message | None = None) -> None:
-        rtt_s = time.monotonic() - pending.first_sent_s if outcome in ("ack", "nak") else None
-        if not pending.future.done():
-            pending.future.set_result(
-                CommandResult(pending.command, outcome, code, pending.attempts, rtt_s, reply)
-            )
+    def _resend_due(self) -> None:
+        for command, seq in self._commands.due():
+            logger.debug("%s: no answer to seq %d, sending it again", self.name, seq)
+            self._write(framing.encode(command, seq, flags=framing.FLAG_RETRANSMIT))
 
     def _lost(self, exc: BaseException) -> None:
         problem = classify_io_error(exc)
@@ -568,11 +430,8 @@ class Link:
                 logger.exception("%s: on_lost raised", self.name)
 
     def _shutdown(self, lost: str | None) -> None:
-        with self._lock:
-            was_open = self._open
-            self._open = False
-            pending = list(self._pending.values())
-            self._pending.clear()
+        was_open, self._open = self._open, False
+        self._commands.close()
         self._stop.set()
         self._nudge.set()
         thread = self._thread
@@ -587,8 +446,6 @@ class Link:
             if thread.is_alive():
                 logger.error("%s: reader thread did not stop within 1 s", self.name)
             self._thread = None
-        for item in pending:
-            self._finish(item, "closed", None)
         transport = self._transport
         if was_open and transport is not None:
             try:
