@@ -78,7 +78,14 @@ def test_hello_is_answered_with_the_device_identity_then_an_ack():
     assert (hello.protocol_major, hello.sensor_width, hello.sensor_height) == (1, 18, 18)
     assert (hello.sensor_bits, hello.sensor_count) == (6, 2)
     assert hello.capabilities & m.Capability.TRACKING
-    assert hello.max_payload >= 22 + 2 * (4 + 324)
+    assert hello.max_payload >= m.stereo_frame_payload_bytes(18, 18)
+
+
+def test_hello_declares_a_payload_large_enough_for_the_sensors_stereo_frame():
+    host = Host("seed=1&timing=fast&fps=100&width=64&height=48")
+    hello, _ack = host.answer(m.Hello(m.PROTOCOL_MAJOR, m.PROTOCOL_MINOR, "test"))
+    assert (hello.sensor_width, hello.sensor_height) == (64, 48)
+    assert hello.max_payload == m.stereo_frame_payload_bytes(64, 48) > framing.DEFAULT_MAX_PAYLOAD
 
 
 def test_a_host_of_another_major_version_is_refused_until_it_says_hello_in_ours():
