@@ -1,8 +1,10 @@
-"""Light, dark or the system's own look for the whole app (GUI thread).
+"""The app's look: the colours of the states it shows, and the light, dark or system theme.
 
-Qt widgets follow a QPalette; pyqtgraph draws its own backgrounds and axes, so each theme also
-names the colours the plot and frame widgets are given. "system" keeps the platform style and
-palette untouched, which is what a desktop user expects by default.
+``STATE_COLOURS`` is the one palette of the words that carry a state (connection, indicator,
+command outcomes, recording): every widget that colours one takes it from here. Qt widgets
+follow a QPalette; pyqtgraph draws its own backgrounds and axes, so each theme also names the
+colours the plot and frame widgets are given. "system" keeps the platform style and palette
+untouched, which is what a desktop user expects by default. GUI thread.
 """
 
 from __future__ import annotations
@@ -13,6 +15,30 @@ from PySide6.QtGui import QColor, QPalette
 from PySide6.QtWidgets import QApplication
 
 THEMES = ("system", "light", "dark")
+
+STATE_COLOURS = {
+    "ok": "#2fa84f",
+    "warn": "#c98a00",
+    "error": "#d23c3c",
+    "pending": "#c9a227",
+    "off": "#8a8a8a",
+    "replay": "#3a7bd5",
+}
+"""Text colour of each state level; "info" (or any other level) keeps the palette's own."""
+OUTCOME_LEVELS = {"pending": "pending", "ack": "ok", "nak": "error", "timeout": "off",
+                  "closed": "off"}
+"""The state level of each command outcome (``CommandResult.outcome``)."""
+
+
+def state_style(level: str, extra: str = "") -> str:
+    """The style sheet that colours a label's text for ``level`` ("" for "info")."""
+    colour = STATE_COLOURS.get(level)
+    return f"color: {colour};{extra}" if colour else extra.strip()
+
+
+def outcome_style(outcome: str) -> str:
+    """The style sheet for a command outcome's text (grey for one not listed)."""
+    return state_style(OUTCOME_LEVELS.get(outcome, "off"))
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,8 @@ import math
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import QComboBox, QLabel, QSlider, QToolBar, QToolButton, QWidget
 
+from eyes_of_gui.app.theme import state_style
+
 SPEEDS: tuple[tuple[str, float], ...] = (
     ("0.25×", 0.25), ("0.5×", 0.5), ("1×", 1.0), ("2×", 2.0), ("5×", 5.0), ("10×", 10.0),
     ("max", math.inf),
@@ -82,7 +84,7 @@ class ReplayBar(QToolBar):
         self.addWidget(self.position_label)
         self.note_label = QLabel("")
         self.note_label.setObjectName("replayNote")
-        self.note_label.setStyleSheet("color: #c98a00;")
+        self.note_label.setStyleSheet(state_style("warn"))
         self.addWidget(self.note_label)
         self.set_timeline_ready(False)
 

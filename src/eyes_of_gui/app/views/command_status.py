@@ -1,8 +1,7 @@
-"""How a command's outcome is shown: words for the status bar and a colour per outcome (no Qt).
+"""How a command and its outcome are said: words for the status bar and the panels (no Qt).
 
-Buttons carry a ``result`` dynamic property ("pending", "ack", "nak", "timeout", "closed") that
-the style sheet colours; the text forms are shared by the status bar and the last-command
-indicator.
+The same words serve the status bar, the last-command line under the pad and the PID panel's
+tooltips; the colour of each outcome is ``theme.OUTCOME_LEVELS``'.
 """
 
 from __future__ import annotations
@@ -10,23 +9,6 @@ from __future__ import annotations
 from typing import Any
 
 from eyes_of_gui.protocol.messages import Message, NakCode
-
-RESULT_STYLE = """
-QPushButton[result="pending"] { border-bottom: 3px solid #c9a227; }
-QPushButton[result="ack"] { border-bottom: 3px solid #2fa84f; }
-QPushButton[result="nak"] { border-bottom: 3px solid #d23c3c; }
-QPushButton[result="timeout"] { border-bottom: 3px solid #8a8a8a; }
-QPushButton[result="closed"] { border-bottom: 3px solid #8a8a8a; }
-QPushButton#trackingButton:checked { font-weight: bold; }
-"""
-
-OUTCOME_COLOURS = {
-    "pending": "#c9a227",
-    "ack": "#2fa84f",
-    "nak": "#d23c3c",
-    "timeout": "#8a8a8a",
-    "closed": "#8a8a8a",
-}
 
 
 def command_name(command: Message) -> str:

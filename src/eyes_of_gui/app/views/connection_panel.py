@@ -27,6 +27,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.theme import state_style
 from eyes_of_gui.protocol.messages import HelloReply
 from eyes_of_gui.protocol.ports import PortInfo, list_ports
 from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
@@ -264,10 +265,9 @@ class ConnectionPanel(QWidget):
 
     def set_state(self, text: str, level: str = "info", connected: bool | None = None) -> None:
         """Show the connection state; ``level`` is "info", "ok", "warn" or "error"."""
-        colour = {"ok": "#2fa84f", "warn": "#c98a00", "error": "#d23c3c"}.get(level, "")
         self.state_label.setText(text)
         self.state_label.setToolTip(text)
-        self.state_label.setStyleSheet(f"color: {colour};" if colour else "")
+        self.state_label.setStyleSheet(state_style(level))
         if connected is not None:
             self._connected = connected
             self._update_button()

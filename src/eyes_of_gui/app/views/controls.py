@@ -22,7 +22,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.views.command_status import OUTCOME_COLOURS, RESULT_STYLE, describe_result
+from eyes_of_gui.app.theme import OUTCOME_LEVELS, STATE_COLOURS, outcome_style
+from eyes_of_gui.app.views.command_status import describe_result
 from eyes_of_gui.protocol.messages import (
     Calibrate,
     Command,
@@ -38,6 +39,13 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_STEP_DEG = 2.0
 MAX_STEP_DEG = 30.0
+
+RESULT_STYLE = "".join(
+    f'QPushButton[result="{outcome}"] {{ border-bottom: 3px solid {STATE_COLOURS[level]}; }}\n'
+    for outcome, level in OUTCOME_LEVELS.items()
+) + "QPushButton#trackingButton:checked { font-weight: bold; }\n"
+"""Buttons carry a ``result`` dynamic property (an outcome, or "pending") underlined in its
+colour."""
 
 _DIRECTION_BUTTONS = {
     Direction.N: ("northButton", "N", "Tilt the cameras up (pitch) one step"),
@@ -182,9 +190,8 @@ class ControlPanel(QWidget):
         button = self.button_for(result.command)
         if button is not None:
             _set_result_property(button, result.outcome)
-        colour = OUTCOME_COLOURS.get(result.outcome, "#8a8a8a")
         self.command_status_label.setText(describe_result(result))
-        self.command_status_label.setStyleSheet(f"color: {colour};")
+        self.command_status_label.setStyleSheet(outcome_style(result.outcome))
 
     def set_tracking_state(self, enabled: bool) -> None:
         """Mirror the device's tracking flag without sending anything."""

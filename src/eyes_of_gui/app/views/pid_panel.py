@@ -32,7 +32,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.views.command_status import OUTCOME_COLOURS, describe_result
+from eyes_of_gui.analysis.step_fit import StepFit, fit_first_order
+from eyes_of_gui.app.theme import outcome_style
+from eyes_of_gui.app.views.command_status import describe_result
 from eyes_of_gui.protocol.messages import (
     PID_LIMITS,
     Attitude,
@@ -44,7 +46,6 @@ from eyes_of_gui.protocol.messages import (
     SetPid,
     SetTracking,
 )
-from eyes_of_gui.step_fit import StepFit, fit_first_order
 
 logger = logging.getLogger(__name__)
 
@@ -237,7 +238,7 @@ class PidPanel(QWidget):
         label = self.axes[axis].status
         label.setText(text)
         label.setToolTip(tooltip)
-        label.setStyleSheet(f"color: {OUTCOME_COLOURS.get(outcome, '#8a8a8a')};")
+        label.setStyleSheet(outcome_style(outcome))
 
     def set_connected(self, connected: bool) -> None:
         for w in self.axes.values():
@@ -303,7 +304,7 @@ class PidPanel(QWidget):
         t = samples[:, 0] - self._step_t0_s
         y = samples[:, 1]
         before = y[t < 0.0]
-        # The level before the step is measured, not fitted (see eyes_of_gui.step_fit).
+        # The level before the step is measured, not fitted (see eyes_of_gui.analysis.step_fit).
         y0 = float(before.mean()) if before.size else None
         fit = fit_first_order(t, y, 0.0, t0_search_s=(0.05, STEP_DELAY_MAX_S), y0=y0)
         self.step_curve.setData(t, y)
