@@ -55,18 +55,18 @@ def test_file_record_writes_a_recording_of_the_live_link(qtbot, settings, tmp_pa
 
     monkeypatch.setattr(recording_control.QFileDialog, "getSaveFileName", save_name)
     with qtbot.waitSignal(window.recording.started, timeout=2000):
-        window.recording_actions.record.trigger()
+        window.menu_actions["recordAction"].trigger()
     assert asked["default"].endswith(".eofrec") and "eyes-of-" in asked["default"]
     assert window.recording.path == target.with_suffix(".eofrec")
-    assert not window.recording_actions.record.isEnabled()
-    assert window.recording_actions.stop_recording.isEnabled()
+    assert not window.menu_actions["recordAction"].isEnabled()
+    assert window.menu_actions["stopRecordingAction"].isEnabled()
     # The first frame shown after the start may have been read before the tap began recording.
     _frames_shown(qtbot, window, 6)
     qtbot.waitUntil(lambda: window.recording.indicator.text().startswith("● REC"), timeout=2000)
     assert window.recording.indicator.isVisible()
     assert "kB" in window.recording.indicator.text() or "MB" in window.recording.indicator.text()
     with qtbot.waitSignal(window.recording.stopped, timeout=2000) as blocker:
-        window.recording_actions.stop_recording.trigger()
+        window.menu_actions["stopRecordingAction"].trigger()
     summary = blocker.args[0]
     assert summary.error is None and summary.records > 0
     assert "Recorded" in window.statusBar().currentMessage()
@@ -119,7 +119,7 @@ def test_a_failing_disk_is_said_plainly(qtbot, settings, tmp_path):
     qtbot.waitUntil(lambda: "No space left" in window.recording.indicator.text(), timeout=5000)
     assert window.recording.message_box is not None
     assert "No space left" in window.recording.message_box.text()
-    assert window.recording_actions.record.isEnabled()
+    assert window.menu_actions["recordAction"].isEnabled()
     assert window.bridge.is_connected
     _frames_shown(qtbot, window, 2)
 

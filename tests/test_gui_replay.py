@@ -100,7 +100,7 @@ def test_replay_shows_the_recorded_frames_with_commands_off(qtbot, settings, rec
                    c.tracking_button, *c.direction_buttons.values()):
         assert not button.isEnabled()
     assert not any(axis.send.isEnabled() for axis in window.pid.axes.values())
-    assert not window.recording_actions.record.isEnabled()
+    assert not window.menu_actions["recordAction"].isEnabled()
     with qtbot.waitSignal(window.bridge.command_finished, timeout=2000) as blocker:
         window.send_command(Start())
     assert blocker.args[0].outcome == "closed"
@@ -317,18 +317,18 @@ def test_a_file_that_is_no_recording_is_refused_plainly(qtbot, settings, tmp_pat
 def test_close_recording_and_connecting_leave_replay_mode(qtbot, settings, recording):
     path, _ = recording
     window = _replay(qtbot, settings, path, indexed=False)
-    window.recording_actions.close_recording.trigger()
+    window.menu_actions["closeRecordingAction"].trigger()
     qtbot.waitUntil(lambda: window.bridge.state is LinkState.DISCONNECTED, timeout=2000)
     assert not window.replay.active and not window.replay.bar.isVisible()
     assert "replay" not in window.windowTitle()
-    assert not window.replay.analysis_dock.isVisible()
+    assert not window.analysis_dock.isVisible()
     assert window.replay.open(path)
     qtbot.waitUntil(lambda: window.bridge.state is LinkState.REPLAYING, timeout=5000)
     with qtbot.waitSignal(window.bridge.connected, timeout=10_000):
         window.connect_to(EMULATOR, 921600)
     assert not window.replay.active
     assert window.controls.start_button.isEnabled()
-    assert window.recording_actions.record.isEnabled()
+    assert window.menu_actions["recordAction"].isEnabled()
 
 
 def test_connection_panel_says_what_is_open_and_closes_the_recording(qtbot, settings,
@@ -463,7 +463,7 @@ def test_analysis_panel_compares_the_flow(qtbot, settings, recording):
     path, _ = recording
     window = _replay(qtbot, settings, path, indexed=False)
     panel = window.analysis
-    assert window.replay.analysis_dock.isVisible() or window.replay.analysis_dock.isVisibleTo(
+    assert window.analysis_dock.isVisible() or window.analysis_dock.isVisibleTo(
         window)
     panel.method_combo.setCurrentIndex(panel.method_combo.findData("fixed"))
     with qtbot.waitSignal(panel.finished, timeout=30_000) as blocker:

@@ -93,10 +93,10 @@ def test_display_tick_shows_what_the_reader_stored(window):
 
 
 def test_view_menu_toggles_overlays_and_false_colour(window):
-    window.actions_.overlays["flow"].setChecked(False)
+    window.menu_actions["flowOverlayAction"].setChecked(False)
     window.left_view.show_flow(1.0, 0.0)
     assert not window.left_view.flow_arrow.isVisible()
-    window.actions_.false_colour.setChecked(True)
+    window.menu_actions["falseColourAction"].setChecked(True)
     assert window.left_view.image_item.colour_map is not None
     window.set_arrow_gain(8.0)
     assert window.right_view.arrow_gain == 8.0
@@ -131,18 +131,18 @@ def test_settings_remember_layout_and_view(qtbot, settings):
     first = MainWindow(WindowOptions(), settings=settings)
     qtbot.addWidget(first)
     first.resize(760, 560)
-    first.actions_.overlays["correction"].setChecked(False)
+    first.menu_actions["correctionOverlayAction"].setChecked(False)
     first.set_arrow_gain(16.0)
     first.plots.window_spin.setValue(42)
-    first.actions_.economy.trigger()
+    first.menu_actions["economyRedrawAction"].trigger()
     first.close()
     second = MainWindow(WindowOptions(), settings=settings)
     qtbot.addWidget(second)
     assert (second.width(), second.height()) == (760, 560)
-    assert not second.actions_.overlays["correction"].isChecked()
+    assert not second.menu_actions["correctionOverlayAction"].isChecked()
     assert second.left_view.arrow_gain == 16.0
     assert second.plots.window_s == 42
-    assert second.actions_.economy.isChecked() and second.display.economy
+    assert second.menu_actions["economyRedrawAction"].isChecked() and second.display.economy
     second.close()
     assert settings_file_problem(Path(settings.fileName())) is None, "recognised as ours"
     assert settings.value(MARKER_KEY) is not None

@@ -31,6 +31,7 @@ from eyes_of_gui import __version__
 from eyes_of_gui.app.settings_file import settings_file_problem
 from eyes_of_gui.app.startup import choose_start_target
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.window.settings import URL_KEY
 from eyes_of_gui.protocol.ports import list_ports
 from eyes_of_gui.sim.config import TIMINGS
 from eyes_of_gui.sim.scene import SCENES
@@ -312,7 +313,7 @@ def main(argv: Sequence[str] | None = None, interrupted: threading.Event | None 
         settings = QSettings()
     if args.reset_settings:
         settings.clear()
-    remembered = settings.value("connection/url")
+    remembered = settings.value(URL_KEY)
     try:
         ports = list_ports()
     except OSError as exc:

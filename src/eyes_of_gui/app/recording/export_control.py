@@ -15,13 +15,13 @@ import logging
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-from PySide6.QtCore import QObject, Qt, Signal
+from PySide6.QtCore import QObject, QSettings, Qt, Signal
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressDialog
 
 from eyes_of_gui.app.recording.recording_control import FILE_FILTER, remembered_folder
 from eyes_of_gui.app.recording.recording_job import RecordingJob
+from eyes_of_gui.app.status_sink import StatusSink
 from eyes_of_gui.recording.export_csv import CSV_EXPORT, export_csv
 from eyes_of_gui.recording.export_npz import NPZ_EXPORT, export_npz
 from eyes_of_gui.recording.exporting import (
@@ -31,9 +31,6 @@ from eyes_of_gui.recording.exporting import (
     check_out,
     default_out,
 )
-
-if TYPE_CHECKING:
-    from eyes_of_gui.app.window.main_window import MainWindow
 
 logger = logging.getLogger(__name__)
 
@@ -52,9 +49,14 @@ class ExportControl(QObject):
     """The ``ExportSummary``."""
     failed = Signal(str)
 
-    def __init__(self, window: MainWindow) -> None:
-        super().__init__(window)
-        self.window = window
+    def __init__(self, settings: QSettings, status: StatusSink,
+                 open_recording: Callable[[], Path | None],
+                 parent: QObject | None = None) -> None:
+        """``open_recording`` says which recording is open in the window (None: none)."""
+        super().__init__(parent)
+        self.settings = settings
+        self.status = status
+        self._open_recording = open_recording
         self.progress_dialog: QProgressDialog | None = None
         self.message_box: QMessageBox | None = None
         self.summary: ExportSummary | None = None
@@ -66,23 +68,24 @@ class ExportControl(QObject):
 
     def ask_export(self) -> None:
         """File > Export…: which recording (the open one, else ask), which format, where."""
-        w = self.window
-        recording = w.replay.path if w.replay.active else None
+        parent = self.status.parent
+        recording = self._open_recording()
         if recording is None:
             chosen, _ = QFileDialog.getOpenFileName(
-                w, "Export which recording?", str(remembered_folder(w.settings)), FILE_FILTER)
+                parent, "Export which recording?", str(remembered_folder(self.settings)),
+                FILE_FILTER)
             if not chosen:
                 return
             recording = Path(chosen)
         labels = list(FORMATS.values())
-        label, ok = QInputDialog.getItem(w, "Export", f"Export {recording.name} as", labels, 0,
+        label, ok = QInputDialog.getItem(parent, "Export", f"Export {recording.name} as", labels, 0,
                                          False)
         if not ok:
             return
         fmt = list(FORMATS)[labels.index(label)]
         default = default_out(recording, "_csv" if fmt == "csv" else ".npz")
         out, _ = QFileDialog.getSaveFileName(
-            w, "Export to", str(default),
+            parent, "Export to", str(default),
             "CSV folder (*)" if fmt == "csv" else "NumPy archives (*.npz)",
             options=QFileDialog.Option.DontConfirmOverwrite,  # export_to asks, and only for ours
         )
@@ -107,7 +110,7 @@ class ExportControl(QObject):
 
     def _agrees_to_replace(self, out: Path) -> bool:
         answer = QMessageBox.question(
-            self.window, "Export", f"{out.name} is an earlier export. Replace it?",
+            self.status.parent, "Export", f"{out.name} is an earlier export. Replace it?",
             QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
             QMessageBox.StandardButton.No,
         )
@@ -118,7 +121,7 @@ class ExportControl(QObject):
     ) -> bool:
         """Export ``recording`` as ``fmt`` ("csv" or "npz") on the worker; False if one runs."""
         if self._job is not None:
-            self.window.statusBar().showMessage("An export is already running", 5000)
+            self.status.show("An export is already running", 5000)
             return False
         if fmt not in FORMATS:
             raise ValueError(f"format must be one of {tuple(FORMATS)}, got {fmt!r}")
@@ -128,7 +131,7 @@ class ExportControl(QObject):
             self,
         )
         dialog = QProgressDialog(f"Exporting {recording.name} to {fmt.upper()}…", "Cancel", 0,
-                                 1000, self.window)
+                                 1000, self.status.parent)
         dialog.setObjectName("exportProgress")
         dialog.setWindowTitle("Export")
         dialog.setWindowModality(Qt.WindowModality.WindowModal)
@@ -183,20 +186,15 @@ class ExportControl(QObject):
             self._tell(text, error=error)
 
     def _show(self, text: str, *, error: bool) -> None:
-        """``text`` in the status bar and in a message box (GUI thread)."""
-        self._tell(text, error=error)
-        box = QMessageBox(
-            QMessageBox.Icon.Warning if error else QMessageBox.Icon.Information,
-            "Export", text, QMessageBox.StandardButton.Ok, self.window,
-        )
-        box.setObjectName("exportMessage")
-        self.message_box = box
-        box.open()
+        """``text`` in the status bar and in a message box; an error is signalled too."""
+        self.message_box = self.status.tell("Export", text, name="exportMessage", error=error,
+                                            timeout_ms=10000)
+        if error:
+            self.failed.emit(text)
 
     def _tell(self, text: str, *, error: bool) -> None:
         """``text``'s first line in the status bar; an error is logged and signalled too."""
-        first_line = text.splitlines()[0] if text else ""
-        self.window.statusBar().showMessage(first_line, 10000)
+        self.status.show(text, 10000)
         if error:
             logger.error("%s", text)
             self.failed.emit(text)

@@ -2,9 +2,9 @@
 
 The bytes themselves are written by the bridge's ``Recorder`` from the link's threads, through
 the tap under every live link; this object only starts and stops it and shows how it goes. The
-indicator (red dot, elapsed time, size) is refreshed from the display timer's tick: no signal
-per message. A recording that stops by itself (disk full, a pulled USB stick) is said plainly,
-in the indicator, the status bar and a message box.
+indicator (red dot, elapsed time, size; the window places it) is refreshed from the display
+timer's tick: no signal per message. A recording that stops by itself (disk full, a pulled USB
+stick) is said plainly, in the indicator, the status bar and a message box, and ``failed``.
 
 ``record_at_connect(path)`` is ``eyes-of-gui --record FILE``: the file is created when the
 connection starts, before the handshake, so the HELLO exchange is in it too.
@@ -17,10 +17,11 @@ import logging
 from pathlib import Path
 
 from PySide6.QtCore import QObject, QSettings, QStandardPaths, Signal
-from PySide6.QtGui import QAction
-from PySide6.QtWidgets import QFileDialog, QLabel, QMessageBox, QStatusBar, QWidget
+from PySide6.QtWidgets import QFileDialog, QLabel, QMessageBox
 
 from eyes_of_gui.app.session.bridge import LinkBridge, LinkState
+from eyes_of_gui.app.status_sink import StatusSink
+from eyes_of_gui.app.theme import state_style
 from eyes_of_gui.recording import RecordingSummary
 
 logger = logging.getLogger(__name__)
@@ -71,28 +72,25 @@ class RecordingControl(QObject):
     started = Signal(object)
     """The recording's ``Path``."""
     stopped = Signal(object)
-    """The ``RecordingSummary`` (its ``error`` set when the recording stopped by itself)."""
+    """The ``RecordingSummary`` of a recording stopped (File > Stop recording, a new port)."""
+    failed = Signal(str)
+    """The recording stopped by itself: why (the file so far is kept)."""
 
-    def __init__(
-        self, bridge: LinkBridge, settings: QSettings, status_bar: QStatusBar, parent: QWidget
-    ) -> None:
+    def __init__(self, bridge: LinkBridge, settings: QSettings, status: StatusSink,
+                 parent: QObject | None = None) -> None:
         super().__init__(parent)
         self.bridge = bridge
         self.recorder = bridge.recorder
         self.settings = settings
-        self.status_bar = status_bar
-        self._parent = parent
+        self.status = status
         self._pending: Path | None = None
         self._needs_handshake = False
         self._shown_text = ""
         self.message_box: QMessageBox | None = None
-        self.record_action: QAction | None = None
-        self.stop_action: QAction | None = None
         self.indicator = QLabel("")
         self.indicator.setObjectName("recordingIndicator")
         self.indicator.setToolTip("Recording: elapsed time and file size")
         self.indicator.setVisible(False)
-        status_bar.addPermanentWidget(self.indicator)
         bridge.connected.connect(self._on_connected)
 
     # ------------------------------------------------------------------ state
@@ -105,17 +103,6 @@ class RecordingControl(QObject):
     def path(self) -> Path | None:
         return self.recorder.path
 
-    def set_actions(self, record: QAction, stop: QAction) -> None:
-        self.record_action, self.stop_action = record, stop
-        self.update_actions()
-
-    def update_actions(self) -> None:
-        if self.record_action is None or self.stop_action is None:
-            return
-        live = not self.bridge.is_replaying
-        self.record_action.setEnabled(live and not self.is_recording)
-        self.stop_action.setEnabled(self.is_recording)
-
     # ------------------------------------------------------------------ start / stop
 
     def ask_start(self) -> None:
@@ -125,7 +112,8 @@ class RecordingControl(QObject):
                       "a live link receives.")
             return
         default = remembered_folder(self.settings) / default_file_name()
-        path, _ = QFileDialog.getSaveFileName(self._parent, "Record to", str(default), FILE_FILTER)
+        path, _ = QFileDialog.getSaveFileName(self.status.parent, "Record to", str(default),
+                                              FILE_FILTER)
         if path:
             chosen = Path(path)
             if not chosen.suffix:
@@ -154,9 +142,8 @@ class RecordingControl(QObject):
             return False
         self._needs_handshake = not link_up or self.bridge.device_info is None
         self.settings.setValue(FOLDER_KEY, str(started.parent))
-        self.status_bar.showMessage(f"Recording to {started}", 6000)
+        self.status.show(f"Recording to {started}", 6000)
         self.tick()
-        self.update_actions()
         self.started.emit(started)
         return True
 
@@ -165,10 +152,8 @@ class RecordingControl(QObject):
         summary = self.recorder.stop()
         self._needs_handshake = False
         self.tick()
-        self.update_actions()
         if summary is not None:
-            self.status_bar.showMessage(describe_summary(summary) + (f" ({why})" if why else ""),
-                                        10000)
+            self.status.show(describe_summary(summary) + (f" ({why})" if why else ""), 10000)
             self.stopped.emit(summary)
         return summary
 
@@ -189,7 +174,6 @@ class RecordingControl(QObject):
             logger.info("recording %s from its first byte to %s", url, pending)
 
     def _on_connected(self, info: object) -> None:
-        self.update_actions()
         device = getattr(info, "device_info", None)
         if self._needs_handshake and device is not None and self.is_recording:
             self.recorder.note_handshake(device)
@@ -202,10 +186,10 @@ class RecordingControl(QObject):
         if self.recorder.is_recording:
             text = (f"● REC {format_elapsed(self.recorder.elapsed_s)} "
                     f"{format_size(self.recorder.size_bytes)}")
-            style = "color: #d23c3c; font-weight: bold;"
+            style = state_style("error", " font-weight: bold;")
         elif self.recorder.error:
             text = f"● {self.recorder.error}"
-            style = "color: #d23c3c;"
+            style = state_style("error")
         else:
             text, style = "", ""
         if text == self._shown_text:
@@ -218,19 +202,10 @@ class RecordingControl(QObject):
         if self.recorder.path is not None:
             self.indicator.setToolTip(f"Recording to {self.recorder.path}")
         if failed:
-            self.update_actions()
             self._say(f"The {self.recorder.error}. Everything written before that is kept and "
                       "readable.", error=True)
+            self.failed.emit(self.recorder.error or "")
 
     def _say(self, text: str, *, error: bool = False) -> None:
-        """A message in the status bar and a (non-blocking) message box."""
-        self.status_bar.showMessage(text, 15000)
-        if error:
-            logger.error("%s", text)
-        box = QMessageBox(
-            QMessageBox.Icon.Warning if error else QMessageBox.Icon.Information,
-            "Recording", text, QMessageBox.StandardButton.Ok, self._parent,
-        )
-        box.setObjectName("recordingMessage")
-        self.message_box = box
-        box.open()
+        self.message_box = self.status.tell("Recording", text, name="recordingMessage",
+                                            error=error)

@@ -14,10 +14,12 @@ After a loss, with auto-reconnect on, a GUI-thread timer asks the worker to ``re
 answers is another device (the Link compares name, firmware and USB serial number),
 ``ConnectionInfo.different_device`` says so, and the window restores nothing of the lost one.
 
-Every live link reads through a ``RecordingTransport`` put under it by the Link's
-``wrap_transport`` hook, so ``recorder`` can start at any time and a recording carries on across
-a reconnect. ``play`` opens a recording's replay port instead (no handshake, no reconnect, every
-command refused): state ``REPLAYING``, signal ``replay_started``.
+Every source is a URL opened by ``connect_to``. Every live link reads through a
+``RecordingTransport`` put under it by the Link's ``wrap_transport`` hook, so ``recorder`` can
+start at any time and a recording carries on across a reconnect. A recording's ``replay://FILE``
+is opened the same way, without the handshake, the tap or reconnecting (its port refuses every
+command): state ``REPLAYING``, signal ``replay_started``, whose ``ConnectionInfo.player`` is the
+port's player.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import enum
 import logging
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 import serial
@@ -36,8 +39,9 @@ from eyes_of_gui.protocol.errors import ProtocolVersionError
 from eyes_of_gui.protocol.link import CommandResult, Link, LinkStats
 from eyes_of_gui.protocol.messages import Command, HelloReply
 from eyes_of_gui.protocol.ports import PortInfo
-from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
-from eyes_of_gui.recording import Recorder, RecordingTransport
+from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE, url_scheme
+from eyes_of_gui.recording import Recorder, RecordingTransport, ReplaySource
+from eyes_of_gui.recording.urlhandler.protocol_replay import SCHEME as REPLAY_SCHEME
 
 logger = logging.getLogger(__name__)
 
@@ -65,6 +69,8 @@ class ConnectionInfo:
     different_device: str | None = None
     """A reconnection that found another device than the one lost: that device and the lost
     one, in one phrase (``Link.different_device``); None for the same device or a connection."""
+    player: ReplaySource | None = None
+    """For a recording: its port's player (pause, speed, seek, step)."""
 
 
 class LinkBridge(QObject):
@@ -94,6 +100,8 @@ class LinkBridge(QObject):
         self.auto_reconnect = True
         self.recorder = Recorder()
         self._replaying = False
+        self._players: list[ReplaySource] = []
+        """The player of the replay port being opened (set on the connect worker)."""
         self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix=CONNECT_THREAD_PREFIX)
         self._link: Link | None = None
         self._url: str | None = None
@@ -147,7 +155,8 @@ class LinkBridge(QObject):
     # -- connect / disconnect --------------------------------------------------------------------
 
     def connect_to(self, url: str, baudrate: int = DEFAULT_BAUDRATE) -> None:
-        """Open ``url`` in the worker; ``connected`` or ``connect_failed`` follows."""
+        """Open ``url`` in the worker; ``connected`` (``replay_started`` for a ``replay://``
+        recording) or ``connect_failed`` follows. What the store held is dropped."""
         if self._closed:
             return
         self._drop_link()
@@ -156,44 +165,29 @@ class LinkBridge(QObject):
         self._baudrate = baudrate
         self._state = LinkState.CONNECTING
         self._reconnect_attempt = 0
-        self._replaying = False
+        self._replaying = url_scheme(url) == REPLAY_SCHEME
+        self._players = []
+        self.store.clear()
         generation = self._generation
-        tap = RecordingTransport(None)
-        self.recorder.set_tap(tap)
+        if self._replaying:
+            self.recorder.set_tap(None)
+            wrap = partial(_found_player, self._players)
+        else:
+            tap = RecordingTransport(None)
+            self.recorder.set_tap(tap)
+            wrap = partial(_tapped, tap)
         link = Link(
             url,
             baudrate=baudrate,
             on_message=self.store.put,
             on_lost=lambda reason, g=generation: self._lost_from_reader.emit(g, reason),
+            handshake=not self._replaying,
             host_name=self.host_name,
-            wrap_transport=lambda transport, t=tap: _tapped(t, transport),
+            wrap_transport=wrap,
         )
         self._link = link
-        logger.info("connecting to %s at %d baud", url, baudrate)
-        self._executor.submit(self._open_in_worker, generation, link, False)
-
-    def play(self, transport: serial.SerialBase, label: str) -> None:
-        """Read a recording's replay port (``replay://``) through a link of its own.
-
-        ``replay_started`` or ``connect_failed`` follows; commands are refused while it plays.
-        """
-        if self._closed:
-            return
-        self._drop_link()
-        self.recorder.set_tap(None)
-        self._generation += 1
-        self._url = label
-        self._state = LinkState.CONNECTING
-        self._replaying = True
-        generation = self._generation
-        link = Link(
-            transport,
-            on_message=self.store.put,
-            on_lost=lambda reason, g=generation: self._lost_from_reader.emit(g, reason),
-            handshake=False,
-        )
-        self._link = link
-        logger.info("replaying %s", label)
+        logger.info("%s %s at %d baud", "replaying" if self._replaying else "connecting to",
+                    url, baudrate)
         self._executor.submit(self._open_in_worker, generation, link, False)
 
     @property
@@ -274,7 +268,8 @@ class LinkBridge(QObject):
         if self._replaying:
             self._state = LinkState.REPLAYING
             assert self._url is not None
-            self.replay_started.emit(ConnectionInfo(self._url, None, None, False))
+            player = self._players[0] if self._players else None
+            self.replay_started.emit(ConnectionInfo(self._url, None, None, False, player=player))
             return
         self._state = LinkState.CONNECTED
         self._reconnect_attempt = 0
@@ -349,6 +344,15 @@ def _tapped(tap: RecordingTransport, transport: serial.SerialBase) -> Any:
     """
     tap.replace_inner(transport)
     return tap
+
+
+def _found_player(found: list[ReplaySource], port: serial.SerialBase) -> serial.SerialBase:
+    """The Link's ``wrap_transport`` for a recording: keep its port's player, read the port.
+
+    Runs on the connect worker; the GUI thread reads ``found`` after ``_opened``.
+    """
+    found.append(port.controller)
+    return port
 
 
 def _close_quietly(link: Link) -> None:

@@ -1,8 +1,9 @@
 """Commands sent one after the other, each once the previous one was answered (GUI thread).
 
-The emulator demo (Start, Start flow, Tracking on) and the resume after a reconnect need their
-commands in order: the device refuses SET_REFERENCE before START. Each is sent when the
-previous one's ``CommandResult`` arrives, whatever it says, so one NAK doesn't stall the rest.
+The emulator demo (Start, Start flow, Tracking on) and the resume after a reconnect
+(``resume``) need their commands in order: the device refuses SET_REFERENCE before START. Each
+is sent when the previous one's ``CommandResult`` arrives, whatever it says, so one NAK doesn't
+stall the rest.
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from eyes_of_gui.protocol.messages import Command, SetReference, SetTracking, Start, StatusFlags
+from eyes_of_gui.protocol.messages import Command, SetReference, SetTracking, Start
 
 DEMO_COMMANDS = (Start(), SetReference(), SetTracking(True))
 
@@ -51,14 +52,3 @@ class CommandQueue:
         self._pending = self._queue.pop(0)
         self._send(self._pending)
 
-
-def resume_commands(before: int, now: int) -> list[Command]:
-    """Commands that bring a device from STATUS flags ``now`` back to ``before``."""
-    queue: list[Command] = []
-    if before & StatusFlags.RUNNING and not now & StatusFlags.RUNNING:
-        queue.append(Start())
-    if before & StatusFlags.FLOW_ON and not now & StatusFlags.FLOW_ON:
-        queue.append(SetReference())
-    if before & StatusFlags.TRACKING_ON and not now & StatusFlags.TRACKING_ON:
-        queue.append(SetTracking(True))
-    return queue

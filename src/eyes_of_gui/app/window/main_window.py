@@ -1,11 +1,14 @@
 """The main window: a rework of the paper's "Eyes OF Gimbal Platform" interface (GUI thread).
 
 Composition and wiring only: the frame views (1) (2) and controls (3)-(7) in the centre, the
-numeric readout (8) on the right, connection on top, live plots and the PID panel below, all in
-docks whose layout is remembered (``window_settings``); menus and shortcuts come from ``menus``.
-Commands from any panel go through ``LinkBridge.send``; their outcome comes back as a signal
-and is shown on the button that asked and in the status bar. The display timer
-(``DisplayController``) is the only path from received data to widgets.
+numeric readout (8) on the right, connection on top, live plots, PID and analysis below, all in
+docks whose layout is remembered (``settings``); the menus are built from the table in
+``actions``. The parts are made first, each from what it needs (the bridge, the settings, a
+status sink), never from the window; then they are placed and wired. Commands from any panel
+go through ``LinkBridge.send``; their outcome comes back as a signal and is shown on the button
+that asked and in the status bar. The display timer (``DisplayController``) is the only path
+from received data to widgets. What the link does (connecting, lost, back, replaying) is shown
+here, in the connection panel, the status bar, the indicator and the title.
 """
 
 from __future__ import annotations
@@ -28,16 +31,19 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.plots.analysis_panel import AnalysisPanel
 from eyes_of_gui.app.plots.live_plots import LivePlots
 from eyes_of_gui.app.recording.export_control import ExportControl
 from eyes_of_gui.app.recording.recording_control import RecordingControl
-from eyes_of_gui.app.recording.replay_control import ReplayControl
+from eyes_of_gui.app.recording.replay_control import ReplayControl, describe_recording
 from eyes_of_gui.app.session.bridge import ConnectionInfo, LinkBridge, LinkState
-from eyes_of_gui.app.session.command_queue import DEMO_COMMANDS, CommandQueue, resume_commands
+from eyes_of_gui.app.session.command_queue import DEMO_COMMANDS, CommandQueue
 from eyes_of_gui.app.session.command_sender import CommandSender
 from eyes_of_gui.app.session.display import DEFAULT_DISPLAY_RATE_HZ, DisplayController
+from eyes_of_gui.app.session.resume import ResumeTracker
 from eyes_of_gui.app.startup import StartTarget
-from eyes_of_gui.app.theme import ThemeManager
+from eyes_of_gui.app.status_sink import StatusSink
+from eyes_of_gui.app.theme import ThemeManager, state_style
 from eyes_of_gui.app.views.command_status import command_name, describe_result
 from eyes_of_gui.app.views.connection_panel import ConnectionPanel, describe_device
 from eyes_of_gui.app.views.controls import ControlPanel
@@ -46,10 +52,12 @@ from eyes_of_gui.app.views.pid_panel import PidPanel
 from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.app.window import settings as window_settings
 from eyes_of_gui.app.window.about import APP_TITLE, about_text, shortcuts_text
-from eyes_of_gui.app.window.menus import build_menus
-from eyes_of_gui.app.window.recording_menu import add_recording_actions
+from eyes_of_gui.app.window.actions import build_menu_bar
 from eyes_of_gui.protocol.link import CommandResult
-from eyes_of_gui.protocol.messages import Command, GetPid, PidValues, SetTracking, Status
+from eyes_of_gui.protocol.messages import Command, GetPid, PidValues, SetTracking
+from eyes_of_gui.protocol.transports import url_scheme
+from eyes_of_gui.recording.urlhandler.protocol_replay import SCHEME as REPLAY_SCHEME
+from eyes_of_gui.recording.urlhandler.protocol_replay import parse_replay_url
 
 logger = logging.getLogger(__name__)
 
@@ -88,14 +96,11 @@ class MainWindow(QMainWindow):
         self.settings = settings if settings is not None else QSettings()
         self._closed = False
         self._target_label = ""
-        self._restore_flags: int | None = None
-        self._last_flags: int | None = None
-        self._last_status_t_us: int | None = None
-        self._lost_status_t_us: int | None = None
         self._device_firmware: str | None = None
-        self._sizes_pending = False
         self._demo = False
+        self._resume = ResumeTracker()
 
+        # The parts, each made from what it needs.
         self.bridge = LinkBridge(parent=self)
         self.left_view = FrameView("left", "Left sensor (1)")
         self.right_view = FrameView("right", "Right sensor (2)")
@@ -104,6 +109,7 @@ class MainWindow(QMainWindow):
         self.connection = ConnectionPanel()
         self.plots = LivePlots()
         self.pid = PidPanel()
+        self.analysis = AnalysisPanel()
         self.display = DisplayController(
             store=self.bridge.store, left=self.left_view, right=self.right_view,
             readout=self.readout, plots=self.plots, controls=self.controls, pid=self.pid,
@@ -111,24 +117,23 @@ class MainWindow(QMainWindow):
         )
         self.queue = CommandQueue(self._send_queued)
         self.sender = CommandSender(self.bridge.send)
-        self._build_layout()
-        self._build_status_bar()
+        self.status = StatusSink(self.statusBar(), self)
+        self.recording = RecordingControl(self.bridge, self.settings, self.status, self)
+        self.replay = ReplayControl(self.bridge, self.settings, self.status, self)
+        self.exporter = ExportControl(self.settings, self.status, lambda: self.replay.path, self)
         app = QApplication.instance()
         assert isinstance(app, QApplication)
         self.theme = ThemeManager(app)
-        self.actions_ = build_menus(self)
-        self.recording = RecordingControl(self.bridge, self.settings, self.statusBar(), self)
-        self.replay = ReplayControl(self)
-        self.analysis = self.replay.analysis
-        self.exporter = ExportControl(self)
-        self.recording_actions = add_recording_actions(self)
-        self.display.timer.timeout.connect(self.recording.tick)
-        self.display.timer.timeout.connect(self.replay.tick)
-        self._connect_signals()
-        self._sizes_pending = not window_settings.restore(
-            self, self.settings, self.options.theme, self.options.auto_reconnect
-        )
 
+        # Their places, the menus, the wiring; then what was remembered and what to open.
+        self._build_layout()
+        self._build_status_bar()
+        self.menu_actions = build_menu_bar(self)
+        self._connect_signals()
+        self._update_file_actions()
+        overrides = {window_settings.THEME_KEY: self.options.theme,
+                     window_settings.AUTO_RECONNECT_KEY: self.options.auto_reconnect}
+        self._sizes_pending = not window_settings.restore(self, self.settings, overrides)
         self._stall_timer = QTimer(self)
         self._stall_timer.setObjectName("stallTimer")
         self._stall_timer.setInterval(250)
@@ -155,17 +160,20 @@ class MainWindow(QMainWindow):
         self.controls.setFixedWidth(230)
         row.addWidget(self.controls)
         self.setCentralWidget(central)
+        self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.replay.bar)
 
-        self.connection_dock = self._dock("connectionDock", "Connection", self.connection,
-                                          Qt.DockWidgetArea.TopDockWidgetArea)
-        self.readout_dock = self._dock("readoutDock", "Readout (8)", self.readout,
-                                       Qt.DockWidgetArea.RightDockWidgetArea)
-        self.plots_dock = self._dock("plotsDock", "Live plots", self.plots,
-                                     Qt.DockWidgetArea.BottomDockWidgetArea)
-        self.pid_dock = self._dock("pidDock", "PID", self.pid,
-                                   Qt.DockWidgetArea.BottomDockWidgetArea)
+        top, right = Qt.DockWidgetArea.TopDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea
+        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
+        self.connection_dock = self._dock("connectionDock", "Connection", self.connection, top)
+        self.readout_dock = self._dock("readoutDock", "Readout (8)", self.readout, right)
+        self.plots_dock = self._dock("plotsDock", "Live plots", self.plots, bottom)
+        self.pid_dock = self._dock("pidDock", "PID", self.pid, bottom)
+        self.analysis_dock = self._dock("analysisDock", "Analysis", self.analysis, bottom)
         self.docks = (self.connection_dock, self.readout_dock, self.plots_dock, self.pid_dock)
+        """The panels View lists; the Analysis tab is there in replay mode only."""
         self.tabifyDockWidget(self.plots_dock, self.pid_dock)
+        self.tabifyDockWidget(self.plots_dock, self.analysis_dock)
+        self.analysis_dock.setVisible(False)
         self.plots_dock.raise_()
         # The readout runs the full height on the right; the plots get the width beside it.
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
@@ -193,21 +201,32 @@ class MainWindow(QMainWindow):
         self.connection_indicator.setToolTip("State of the link to the device")
         self.statusBar().setObjectName("statusBar")
         self.statusBar().addPermanentWidget(self.connection_indicator)
+        self.statusBar().addPermanentWidget(self.recording.indicator)
 
     def _connect_signals(self) -> None:
         self.controls.command_requested.connect(self.send_command)
         self.pid.command_requested.connect(self.send_command)
-        self.bridge.command_finished.connect(self._on_command_finished)
-        self.bridge.connected.connect(self._on_connected)
-        self.bridge.connect_failed.connect(self._on_connect_failed)
-        self.bridge.lost.connect(self._on_lost)
-        self.bridge.reconnect_failed.connect(self._on_reconnect_failed)
-        self.bridge.disconnected.connect(self._on_disconnected)
+        bridge = self.bridge
+        bridge.command_finished.connect(self._on_command_finished)
+        bridge.connected.connect(self._on_connected)
+        bridge.connect_failed.connect(self._on_connect_failed)
+        bridge.lost.connect(self._on_lost)
+        bridge.reconnect_failed.connect(self._on_reconnect_failed)
+        bridge.disconnected.connect(self._on_disconnected)
+        bridge.replay_started.connect(self._on_replay_started)
         self.connection.connect_requested.connect(self.connect_to)
         self.connection.disconnect_requested.connect(self.disconnect_link)
         self.connection.close_recording_requested.connect(self.replay.close_recording)
-        self.connection.auto_reconnect_changed.connect(self.bridge.set_auto_reconnect)
+        self.connection.auto_reconnect_changed.connect(bridge.set_auto_reconnect)
         self.plots.paused_changed.connect(self._on_plots_paused)
+        self.replay.entered.connect(self._on_replay_entered)
+        self.replay.left.connect(self._on_replay_left)
+        self.replay.rewound.connect(self.plots.clear)
+        for changed in (self.recording.started, self.recording.stopped, self.recording.failed,
+                        bridge.connected):
+            changed.connect(self._update_file_actions)
+        self.display.timer.timeout.connect(self.recording.tick)
+        self.display.timer.timeout.connect(self.replay.tick)
 
     def save_settings(self) -> None:
         window_settings.store(self, self.settings)
@@ -225,23 +244,26 @@ class MainWindow(QMainWindow):
     def set_economy_redraw(self, on: bool) -> None:
         """View > Economy redraw: numbers and plots twice a second instead of ten times."""
         self.display.set_economy(on)
-        if self.actions_.economy.isChecked() != on:
-            self.actions_.economy.setChecked(on)
+        self._check("economyRedrawAction", on)
 
     def set_arrow_gain(self, gain: float) -> None:
         for view in (self.left_view, self.right_view):
             view.set_arrow_gain(gain)
-        action = self.actions_.gains.get(gain)
-        if action is not None:
-            action.setChecked(True)
+        self._check(f"arrowGain{gain:g}Action", True)
 
     def set_theme(self, name: str) -> None:
         colours = self.theme.apply(name)
-        self.actions_.themes[name].setChecked(True)
+        self._check(f"{name}ThemeAction", True)
         for view in (self.left_view, self.right_view):
             view.set_background(colours.frame_background)
         self.plots.set_background(colours.plot_background, colours.plot_foreground)
         self.pid.step_plot.setBackground(colours.plot_background)
+
+    def _check(self, action_name: str, on: bool) -> None:
+        """Show a state in its menu entry (one that isn't in the menu is no error)."""
+        action = self.menu_actions.get(action_name)
+        if action is not None and action.isChecked() != on:
+            action.setChecked(on)
 
     def _default_dock_sizes(self) -> None:
         self.resizeDocks([self.plots_dock], [240], Qt.Orientation.Vertical)
@@ -251,12 +273,12 @@ class MainWindow(QMainWindow):
         self.restoreState(self._default_state, window_settings.SETTINGS_VERSION)
         for dock in self.docks:
             dock.setVisible(True)
+        self.analysis_dock.setVisible(self.replay.active)
         self.plots_dock.raise_()
         self._default_dock_sizes()
 
     def _on_plots_paused(self, paused: bool) -> None:
-        if self.actions_.pause.isChecked() != paused:
-            self.actions_.pause.setChecked(paused)
+        self._check("pausePlotsAction", paused)
 
     # ------------------------------------------------------------------ connection
 
@@ -271,20 +293,23 @@ class MainWindow(QMainWindow):
 
     @Slot(str, int)
     def connect_to(self, url: str, baudrate: int, target: StartTarget | None = None) -> None:
-        """Open ``url`` (in the bridge's worker); the window stays responsive meanwhile."""
+        """Open ``url`` (in the bridge's worker); the window stays responsive meanwhile.
+
+        A recording's ``replay://FILE`` is opened in replay mode, as File > Open recording.
+        """
+        if url_scheme(url) == REPLAY_SCHEME:
+            path, speed, _paused = parse_replay_url(url)
+            self.replay.bar.set_speed(speed)
+            self.replay.open(Path(path))
+            return
         self.replay.leave()
-        self.display.reset()
-        self.left_view.clear()
-        self.right_view.clear()
-        self.readout.clear()
-        self._restore_flags = None
-        self._last_flags = None
+        self._clear_views()
+        self._resume.forget()
         self._target_label = _describe_target(url, target)
         self.connection.set_state(f"connecting to {url} …", "info")
         self.connection.set_busy(True)
-        self.connection.show_device(None)
         self.connection.device_label.setText("")
-        self._set_indicator("connecting", "#c9a227")
+        self._set_indicator("connecting", "pending")
         self._update_title()
         self.recording.before_connect(url)
         self.bridge.connect_to(url, baudrate)
@@ -295,6 +320,17 @@ class MainWindow(QMainWindow):
         self.bridge.disconnect_link()
         self._on_disconnected()
 
+    def _clear_views(self) -> None:
+        """A new source: nothing of the previous one stays on screen or in the rates."""
+        self.display.reset()
+        self.left_view.clear()
+        self.right_view.clear()
+        self.readout.clear()
+
+    def _set_commands_enabled(self, enabled: bool) -> None:
+        self.controls.set_connected(enabled)
+        self.pid.set_connected(enabled)
+
     @Slot(object)
     def _on_connected(self, info: ConnectionInfo) -> None:
         device = info.device_info
@@ -302,8 +338,7 @@ class MainWindow(QMainWindow):
         if device is not None:
             for view in (self.left_view, self.right_view):
                 view.set_sensor_range(device.sensor_bits)
-        self.controls.set_connected(True)
-        self.pid.set_connected(True)
+        self._set_commands_enabled(True)
         self.connection.show_device(device)
         window_settings.remember_connection(self.settings, info.url, self.bridge.baudrate)
         if info.different_device is not None:
@@ -311,12 +346,10 @@ class MainWindow(QMainWindow):
         else:
             self._show_connected(info)
         self._update_title()
-        if info.reconnected and info.different_device is None:
-            self._restore_flags = self._last_flags
-            self._lost_status_t_us = self._last_status_t_us
+        same_device_back = info.reconnected and info.different_device is None
+        self._resume.connected(same_device_back=same_device_back)
+        if same_device_back:
             return
-        self._restore_flags = None
-        self._last_flags = None
         self.pid.request_read_all()
         if self._demo:
             self._demo = False
@@ -328,7 +361,7 @@ class MainWindow(QMainWindow):
             f"{'reconnected to' if info.reconnected else 'connected to'} {info.url}", "ok",
             connected=True,
         )
-        self._set_indicator("reconnected" if info.reconnected else "connected", "#2fa84f")
+        self._set_indicator("reconnected" if info.reconnected else "connected", "ok")
         self.statusBar().showMessage(
             f"{'Reconnected' if info.reconnected else 'Connected'} to {info.url}: "
             f"{describe_device(info.device_info)}", 8000,
@@ -339,50 +372,42 @@ class MainWindow(QMainWindow):
         connection area and the status bar (what the lost one was doing is not resumed)."""
         line = f"reconnected to a different device: {change}"
         self.connection.set_state(line, "warn", connected=True)
-        self._set_indicator("reconnected to a different device", "#c98a00")
+        self._set_indicator("reconnected to a different device", "warn")
         self.statusBar().showMessage(f"{line}; its previous state was not restored", 15000)
 
     @Slot(str)
     def _on_connect_failed(self, message: str) -> None:
         self.queue.clear()
         self.connection.set_state(message, "error", connected=False)
-        self._set_indicator("not connected", "#d23c3c")
+        self._set_indicator("not connected", "error")
         self.statusBar().showMessage(message, 15000)
-        self.controls.set_connected(False)
-        self.pid.set_connected(False)
+        self._set_commands_enabled(False)
         self._update_title()
 
     @Slot(str)
     def _on_lost(self, reason: str) -> None:
-        self.controls.set_connected(False)
-        self.pid.set_connected(False)
+        self._set_commands_enabled(False)
         again = " — reconnecting…" if self.bridge.auto_reconnect else ""
         self.connection.set_state(f"LOST: {reason}{again}", "error")
-        self._set_indicator("connection lost", "#d23c3c")
+        self._set_indicator("connection lost", "error")
         self.statusBar().showMessage(f"Connection lost: {reason}{again}", 15000)
         self._update_title()
 
     @Slot(int, str)
     def _on_reconnect_failed(self, attempt: int, message: str) -> None:
         self.connection.set_state(f"LOST — reconnecting (attempt {attempt}): {message}", "error")
-        self._set_indicator(f"reconnecting ({attempt})", "#d23c3c")
+        self._set_indicator(f"reconnecting ({attempt})", "error")
 
     @Slot()
     def _on_disconnected(self) -> None:
-        self.controls.set_connected(False)
-        self.pid.set_connected(False)
+        self._set_commands_enabled(False)
         self.connection.set_state("disconnected", "info", connected=False)
-        self._set_indicator("disconnected", "#8a8a8a")
+        self._set_indicator("disconnected", "off")
         self._update_title()
 
-    def _set_indicator(self, text: str, colour: str) -> None:
+    def _set_indicator(self, text: str, level: str) -> None:
         self.connection_indicator.setText(f"● {text}")
-        self.connection_indicator.setStyleSheet(f"color: {colour};")
-
-    def set_target_label(self, label: str) -> None:
-        """What the title says the window shows (``replay: <file>`` in replay mode)."""
-        self._target_label = label
-        self._update_title()
+        self.connection_indicator.setStyleSheet(state_style(level))
 
     def _update_title(self) -> None:
         state = self.bridge.state
@@ -396,36 +421,69 @@ class MainWindow(QMainWindow):
 
     @Slot()
     def _check_stall(self) -> None:
-        """A link that is open but silent is flagged, a stream that resumes is cleared."""
-        status = self.display.status
-        if status is not None:
-            self._track_flags(status)
+        """A link that is open but silent is flagged, a stream that resumes is cleared; a device
+        back after an unplug is asked to do again what it did."""
         if self.bridge.state is not LinkState.CONNECTED:
             return
+        status = self.display.status
+        resume = self._resume.observe(status) if status is not None else []
+        if resume:
+            self.statusBar().showMessage(
+                "Device came back: resuming " + ", ".join(command_name(c) for c in resume), 5000
+            )
+            self.queue.run(resume)
         stats = self.bridge.stats()
         if stats is None or stats.last_rx_monotonic_s is None:
             return
         silent_s = time.monotonic() - stats.last_rx_monotonic_s
         if silent_s > STALL_WARNING_S:
-            self._set_indicator(f"connected, no data for {silent_s:.0f} s", "#c98a00")
+            self._set_indicator(f"connected, no data for {silent_s:.0f} s", "warn")
         elif self.connection_indicator.text().startswith("● connected, no data"):
-            self._set_indicator("connected", "#2fa84f")
+            self._set_indicator("connected", "ok")
 
-    def _track_flags(self, status: Status) -> None:
-        """Remember what the device was doing, to bring it back after an unplug."""
-        if self.bridge.state is not LinkState.CONNECTED:
-            return
-        restore = self._restore_flags
-        if restore is not None and status.t_us != self._lost_status_t_us:
-            self._restore_flags = None
-            queue = resume_commands(restore, status.flags)
-            if queue:
-                self.statusBar().showMessage(
-                    "Device came back: resuming " + ", ".join(command_name(c) for c in queue), 5000
-                )
-                self.queue.run(queue)
-        self._last_flags = status.flags
-        self._last_status_t_us = status.t_us
+    # ------------------------------------------------------------------ replay mode
+
+    def _on_replay_entered(self, path: Path) -> None:
+        """A recording replaces the live connection: every view shows it, commands are off."""
+        if self.recording.is_recording:
+            self.recording.stop("a replay replaces the live connection")
+        self.queue.clear()
+        self._clear_views()
+        header = self.replay.header
+        bits = (header.handshake or {}).get("sensor_bits") if header is not None else None
+        if isinstance(bits, int):
+            for view in (self.left_view, self.right_view):
+                view.set_sensor_range(bits)
+        self.plots.clear()
+        self._set_commands_enabled(False)
+        self.connection.set_state(f"replay: {path.name}", "info", connected=True)
+        self.connection.set_replay(path.name, str(path))
+        self.connection.device_label.setText("")
+        self._set_indicator("replay", "replay")
+        self._target_label = f"replay: {path.name}"
+        self._update_title()
+        self.analysis.set_recording(path)
+        self.analysis_dock.setVisible(True)
+        self._update_file_actions()
+
+    def _on_replay_started(self, info: ConnectionInfo) -> None:
+        if info.player is not None:
+            self.connection.device_label.setText(describe_recording(info.player))
+
+    def _on_replay_left(self) -> None:
+        self.connection.set_replay(None)
+        self.analysis.set_recording(None)
+        self.analysis_dock.setVisible(False)
+        self._target_label = ""
+        self._update_title()
+        self._update_file_actions()
+
+    def _update_file_actions(self, *_: object) -> None:
+        """Record needs a live link; Stop recording a recording; Close recording a replay."""
+        recording, replaying = self.recording.is_recording, self.replay.active
+        self.menu_actions["recordAction"].setEnabled(not replaying and not recording)
+        self.menu_actions["stopRecordingAction"].setEnabled(recording)
+        self.menu_actions["closeRecordingAction"].setEnabled(replaying)
 
     # ------------------------------------------------------------------ commands
 
@@ -518,6 +576,7 @@ class MainWindow(QMainWindow):
         self.display.stop()
         self.pid.shutdown()
         self.exporter.shutdown()
+        self.analysis.shutdown()
         self.replay.shutdown()
         self.bridge.shutdown()
         self.sender.shutdown()

@@ -1,110 +1,126 @@
 """What the main window remembers between runs, in QSettings (GUI thread).
 
-Window geometry and dock layout, overlays, false colour, arrow length, theme, plot window, and
-the last connection (URL, baud rate, emulator scene and timing, auto-reconnect). Values read
-back are checked, so a settings file edited by hand or written by another version can't break
-the start: anything unusable falls back to the default.
+``SETTINGS`` is the one table of keys: each with its type, its default, how the window shows a
+saved value and how it reads the value to save (None: saved elsewhere, the connection when it
+succeeds). Values are read with ``QSettings.value(key, default, type=...)``; one that is
+unusable (a file edited by hand or written by another version) falls back to the default, so
+it can't break the start. Window geometry and the dock layout are kept beside the table, as Qt
+state blobs. A new remembered setting is one row here.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from PySide6.QtCore import QByteArray, QSettings
 
+from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S
 from eyes_of_gui.app.settings_file import MARKER_KEY
 from eyes_of_gui.app.theme import THEMES
+from eyes_of_gui.app.views.connection_panel import DEFAULT_SCENE, DEFAULT_TIMING
 from eyes_of_gui.app.views.frame_view import DEFAULT_ARROW_GAIN
+from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
 
 if TYPE_CHECKING:
     from eyes_of_gui.app.window.main_window import MainWindow
 
 SETTINGS_VERSION = 1
 DEFAULT_SIZE = (1280, 800)
+GEOMETRY_KEY = "window/geometry"
+STATE_KEY = "window/state"
+URL_KEY = "connection/url"
+BAUDRATE_KEY = "connection/baudrate"
+THEME_KEY = "view/theme"
+AUTO_RECONNECT_KEY = "connection/auto_reconnect"
 
 
-def as_bool(value: object, default: bool = False) -> bool:
-    if value is None:
-        return default
-    if isinstance(value, str):
-        return value.lower() in ("1", "true", "yes", "on")
-    return bool(value)
+@dataclass(frozen=True)
+class Setting:
+    """One remembered value (see the module docstring)."""
+
+    key: str
+    type: type
+    default: Any
+    show: Callable[[MainWindow, Any], object]
+    read: Callable[[MainWindow], Any] | None
+    valid: Callable[[Any], bool] = bool
 
 
-def as_float(value: object, default: float) -> float:
+def _checked(key: str, action: str, default: bool) -> Setting:
+    """A checkable menu entry's state (``show`` checks it, which runs its slot)."""
+    return Setting(key, bool, default,
+                   lambda w, on: w.menu_actions[action].setChecked(on),
+                   lambda w: w.menu_actions[action].isChecked(), valid=lambda _on: True)
+
+
+def _show_auto_reconnect(window: MainWindow, on: bool) -> None:
+    window.connection.auto_reconnect_check.setChecked(on)
+    window.bridge.set_auto_reconnect(on)
+
+
+SETTINGS: tuple[Setting, ...] = (
+    *(_checked(f"view/overlay_{key}", f"{key}OverlayAction", True)
+      for key in ("flow", "correction", "scale")),
+    _checked("view/false_colour", "falseColourAction", False),
+    _checked("view/economy_redraw", "economyRedrawAction", False),
+    Setting("view/arrow_gain", float, DEFAULT_ARROW_GAIN, lambda w, g: w.set_arrow_gain(g),
+            lambda w: w.left_view.arrow_gain, valid=lambda g: g > 0),
+    Setting("plots/window_s", float, DEFAULT_WINDOW_S, lambda w, s: w.plots.window_spin.setValue(s),
+            lambda w: w.plots.window_s, valid=lambda s: s > 0),
+    Setting(THEME_KEY, str, "system", lambda w, name: w.set_theme(name),
+            lambda w: w.theme.name, valid=lambda name: name in THEMES),
+    Setting(URL_KEY, str, "", lambda w, url: url and w.connection.set_target(url), None),
+    Setting("connection/scene", str, DEFAULT_SCENE, lambda w, s: w.connection.set_scene(s),
+            lambda w: w.connection.scene_combo.currentText()),
+    Setting("connection/timing", str, DEFAULT_TIMING, lambda w, t: w.connection.set_timing(t),
+            lambda w: w.connection.timing_combo.currentText()),
+    Setting(BAUDRATE_KEY, int, DEFAULT_BAUDRATE, lambda w, b: w.connection.set_baudrate(b),
+            None, valid=lambda b: b > 0),
+    Setting(AUTO_RECONNECT_KEY, bool, True, _show_auto_reconnect,
+            lambda w: w.connection.auto_reconnect_check.isChecked(), valid=lambda _on: True),
+)
+
+
+def value(settings: QSettings, setting: Setting) -> Any:
+    """The saved value of ``setting``, or its default when there is none or it is unusable."""
     try:
-        return float(value)  # type: ignore[arg-type]
+        saved = settings.value(setting.key, setting.default, type=setting.type)
     except (TypeError, ValueError):
-        return default
+        return setting.default
+    return saved if setting.valid(saved) else setting.default
 
 
-def _text(settings: QSettings, key: str) -> str | None:
-    value = settings.value(key)
-    return value if isinstance(value, str) and value else None
-
-
-def restore(window: MainWindow, settings: QSettings, theme: str | None,
-            auto_reconnect: bool | None) -> bool:
-    """Apply saved settings; returns whether a saved dock layout was restored."""
-    geometry = settings.value("window/geometry")
+def restore(window: MainWindow, settings: QSettings, overrides: Mapping[str, Any]) -> bool:
+    """Show what was saved (``overrides``, by key, win: the command line's); returns whether a
+    saved dock layout was restored."""
+    geometry = settings.value(GEOMETRY_KEY)
     if isinstance(geometry, QByteArray | bytes):
         window.restoreGeometry(QByteArray(geometry))
     else:
         window.resize(*DEFAULT_SIZE)
-    state = settings.value("window/state")
+    state = settings.value(STATE_KEY)
     restored = isinstance(state, QByteArray | bytes) and window.restoreState(
         QByteArray(state), SETTINGS_VERSION
     )
-    actions = window.actions_
-    for key, action in actions.overlays.items():
-        action.setChecked(as_bool(settings.value(f"view/overlay_{key}"), True))
-    actions.false_colour.setChecked(as_bool(settings.value("view/false_colour"), False))
-    window.set_economy_redraw(as_bool(settings.value("view/economy_redraw"), False))
-    window.set_arrow_gain(as_float(settings.value("view/arrow_gain"), DEFAULT_ARROW_GAIN))
-    spin = window.plots.window_spin
-    spin.setValue(as_float(settings.value("plots/window_s"), spin.value()))
-    name = theme or _text(settings, "view/theme") or "system"
-    window.set_theme(name if name in THEMES else "system")
-    connection = window.connection
-    url = _text(settings, "connection/url")
-    if url:
-        connection.set_target(url)
-    scene = _text(settings, "connection/scene")
-    if scene:
-        connection.set_scene(scene)
-    timing = _text(settings, "connection/timing")
-    if timing:
-        connection.set_timing(timing)
-    baud = settings.value("connection/baudrate")
-    if baud is not None:
-        connection.set_baudrate(int(as_float(baud, connection.baudrate())))
-    if auto_reconnect is None:
-        auto_reconnect = as_bool(settings.value("connection/auto_reconnect"), True)
-    connection.auto_reconnect_check.setChecked(auto_reconnect)
-    window.bridge.set_auto_reconnect(auto_reconnect)
+    for setting in SETTINGS:
+        override = overrides.get(setting.key)
+        setting.show(window, value(settings, setting) if override is None else override)
     return bool(restored)
 
 
 def store(window: MainWindow, settings: QSettings) -> None:
-    """Save what ``restore`` reads (the connection itself is saved when it succeeds)."""
+    """Save what ``restore`` shows (the connection itself is saved when it succeeds)."""
     settings.setValue(MARKER_KEY, SETTINGS_VERSION)
-    settings.setValue("window/geometry", window.saveGeometry())
-    settings.setValue("window/state", window.saveState(SETTINGS_VERSION))
-    actions = window.actions_
-    for key, action in actions.overlays.items():
-        settings.setValue(f"view/overlay_{key}", action.isChecked())
-    settings.setValue("view/false_colour", actions.false_colour.isChecked())
-    settings.setValue("view/economy_redraw", actions.economy.isChecked())
-    settings.setValue("view/arrow_gain", window.left_view.arrow_gain)
-    settings.setValue("view/theme", window.theme.name)
-    settings.setValue("plots/window_s", window.plots.window_s)
-    connection = window.connection
-    settings.setValue("connection/auto_reconnect", connection.auto_reconnect_check.isChecked())
-    settings.setValue("connection/scene", connection.scene_combo.currentText())
-    settings.setValue("connection/timing", connection.timing_combo.currentText())
+    settings.setValue(GEOMETRY_KEY, window.saveGeometry())
+    settings.setValue(STATE_KEY, window.saveState(SETTINGS_VERSION))
+    for setting in SETTINGS:
+        if setting.read is not None:
+            settings.setValue(setting.key, setting.read(window))
     settings.sync()
 
 
 def remember_connection(settings: QSettings, url: str, baudrate: int) -> None:
-    settings.setValue("connection/url", url)
-    settings.setValue("connection/baudrate", baudrate)
+    settings.setValue(URL_KEY, url)
+    settings.setValue(BAUDRATE_KEY, baudrate)
