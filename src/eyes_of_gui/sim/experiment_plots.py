@@ -19,11 +19,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from eyes_of_gui.sim.config import EmulatorConfig
-from eyes_of_gui.sim.experiments import (
-    PAPER_FRAME_MS,
-    ExperimentResult,
-    tracked_error_limit_deg,
-)
+from eyes_of_gui.sim.experiment_result import ExperimentResult
+from eyes_of_gui.sim.experiments import PAPER_FRAME_MS, tracked_error_limit_deg
 
 logger = logging.getLogger(__name__)
 

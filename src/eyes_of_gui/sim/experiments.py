@@ -3,9 +3,10 @@
 Each experiment drives a clock-injected ``Emulator`` (no threads, as fast as the CPU allows),
 commands it through the protocol where the platform offers a command, and measures through the
 protocol too: everything comes from the decoded ATTITUDE, FLOW and STEREO_FRAME streams, the
-scene's ground truth being used only for the tracking error. A result holds a summary (each
-figure next to the paper's, with the tolerance the tests hold it to) and time series, written
-as CSV files; ``sim.experiment_plots`` draws the PNG (matplotlib, no Qt).
+scene's ground truth being used only for the tracking error. A result
+(``experiment_result``) holds a summary (each figure next to the paper's, with the tolerance
+the tests hold it to) and time series, written as CSV files; ``experiment_plots`` draws the
+PNG (matplotlib, no Qt).
 
 - ``step``: a unit step on each axis (paper Fig. 14): fitted first-order time constant,
   overshoot.
@@ -21,12 +22,9 @@ Pure computation on the caller's thread.
 
 from __future__ import annotations
 
-import csv
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -36,6 +34,7 @@ from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.camera import FOV_DEG
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import NS_PER_S, Emulator
+from eyes_of_gui.sim.experiment_result import ExperimentResult, Figure, Series
 from eyes_of_gui.sim.gimbal import GimbalAxis
 from eyes_of_gui.sim.scene import SceneOptions
 from eyes_of_gui.sim.targets import rhombus_offsets
@@ -54,91 +53,6 @@ NAMES = ("step", "rhombus", "timing", "track")
 def tracked_error_limit_deg(config: EmulatorConfig) -> float:
     """``TRACKED_ERROR_PX`` in degrees, at the nominal pixel angle FOV / width."""
     return TRACKED_ERROR_PX * (FOV_DEG / config.sensor_timing().width)
-
-
-@dataclass(frozen=True)
-class Figure:
-    """One measured quantity next to the paper's value."""
-
-    quantity: str
-    value: float
-    unit: str
-    paper: float | None = None
-    tolerance: float | None = None
-    """Relative tolerance the tests hold ``value`` to (None: reported only)."""
-    note: str = ""
-
-    @property
-    def within_tolerance(self) -> bool | None:
-        if self.paper is None or self.tolerance is None:
-            return None
-        return abs(self.value - self.paper) <= self.tolerance * abs(self.paper)
-
-
-@dataclass
-class Series:
-    """Columns of equal length, written as one CSV file."""
-
-    columns: dict[str, np.ndarray]
-
-    def __len__(self) -> int:
-        return len(next(iter(self.columns.values()))) if self.columns else 0
-
-
-@dataclass
-class ExperimentResult:
-    """What an experiment measured: its figures and the time series behind them."""
-
-    name: str
-    title: str
-    figures: list[Figure] = field(default_factory=list)
-    series: dict[str, Series] = field(default_factory=dict)
-    config: str = ""
-
-    def figure(self, quantity: str) -> Figure:
-        for fig in self.figures:
-            if fig.quantity == quantity:
-                return fig
-        raise KeyError(quantity)
-
-    def summary_table(self) -> str:
-        """A plain-text table: quantity, emulator, paper, unit."""
-        rows = [("quantity", "emulator", "paper", "unit", "note")]
-        for fig in self.figures:
-            paper = "" if fig.paper is None else f"{fig.paper:g}"
-            rows.append((fig.quantity, f"{fig.value:.4g}", paper, fig.unit, fig.note))
-        widths = [max(len(r[i]) for r in rows) for i in range(5)]
-        lines = [f"{self.title} ({self.config})"]
-        for index, row in enumerate(rows):
-            lines.append("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True))
-                         .rstrip())
-            if index == 0:
-                lines.append("  ".join("-" * w for w in widths))
-        return "\n".join(lines)
-
-    def write_csv(self, out_dir: Path) -> list[Path]:
-        """``<name>_summary.csv`` and one ``<name>_<series>.csv`` per series."""
-        out_dir.mkdir(parents=True, exist_ok=True)
-        written = []
-        summary = out_dir / f"{self.name}_summary.csv"
-        with summary.open("w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(["quantity", "emulator", "paper", "unit", "tolerance", "note"])
-            for fig in self.figures:
-                writer.writerow([fig.quantity, f"{fig.value:.6g}",
-                                 "" if fig.paper is None else f"{fig.paper:g}", fig.unit,
-                                 "" if fig.tolerance is None else f"{fig.tolerance:g}", fig.note])
-        written.append(summary)
-        for key, series in self.series.items():
-            path = out_dir / f"{self.name}_{key}.csv"
-            names = list(series.columns)
-            with path.open("w", newline="") as handle:
-                writer = csv.writer(handle)
-                writer.writerow(names)
-                for row in zip(*(series.columns[n] for n in names), strict=True):
-                    writer.writerow([f"{v:.6g}" for v in row])
-            written.append(path)
-        return written
 
 
 class _Session:
