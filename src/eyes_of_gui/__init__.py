@@ -1,8 +1,10 @@
 """Eyes OF: monitor, drive and emulate the Eyes OF optical-flow gimbal platform.
 
-Sub-packages, dependencies pointing down (the lower ones never import Qt):
-``eyes_of_gui`` (the Qt app) -> ``protocol`` (UART bytes <-> messages, links) -> ``sim``
-(the platform emulator); ``flow`` holds the numpy optical-flow algorithms used by both.
+Sub-packages, each importing only those below it (import-linter checks it; only ``app``
+imports Qt): ``app`` (the desktop application) on top; ``sim`` (the platform emulator) and
+``recording`` (recordings, replay, export); ``analysis`` (step fits shared by both); ``flow``
+(the optical-flow algorithms) and ``protocol`` (the UART protocol, links and ports) at the
+bottom. ``docs/architecture.md`` draws it.
 """
 
 __version__ = "0.1.0"

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import parse_qsl, urlencode, urlsplit
 
+from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
 from eyes_of_gui.sim.scene import DEFAULT_SCENE, SCENES, SceneOptions
 from eyes_of_gui.sim.targets import PATHS
 from eyes_of_gui.sim.timing import (
@@ -31,7 +32,8 @@ TIMINGS = ("paper", "fast")
 DEFAULT_TIMING = "paper"
 DEFAULT_SEED = 1
 POWER_ON_MODES = ("idle", "streaming", "flow", "tracking")
-DEFAULT_BAUD = 921_600
+DEFAULT_BAUD = DEFAULT_BAUDRATE
+"""The emulated UART runs at the rate a host opens ports at by default."""
 
 
 def emulator_url(scene: str = DEFAULT_SCENE, timing: str = DEFAULT_TIMING,
