@@ -112,11 +112,11 @@ def test_themes_apply_and_come_back(window):
 
 
 def test_about_names_app_protocol_and_firmware(window):
-    text = window.about_text()
+    text = window.help.about_text()
     assert "eyes-of-gui 0." in text
     assert f"Protocol: {PROTOCOL_MAJOR}." in text
     assert "Firmware: not connected" in text
-    assert "F5" in window.shortcuts_text()
+    assert "F5" in window.help.shortcuts_text()
 
 
 def test_commands_without_a_device_say_not_connected(window, qtbot):

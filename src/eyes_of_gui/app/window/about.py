@@ -1,15 +1,16 @@
-"""Help texts: the About box (versions of app, protocol, firmware) and the shortcut list (no Qt
-widgets; the window shows them)."""
+"""The Help menu: the About box (versions of app, protocol, firmware) and the list of keyboard
+shortcuts, as texts and in message boxes over the window (GUI thread)."""
 
 from __future__ import annotations
 
 import platform
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 
 import numpy as np
 import pyqtgraph as pg
 import PySide6
 from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QMessageBox, QWidget
 
 from eyes_of_gui import __version__
 from eyes_of_gui.protocol.messages import PROTOCOL_MAJOR, PROTOCOL_MINOR
@@ -39,3 +40,23 @@ def shortcuts_text(actions: Iterable[QAction]) -> str:
             text = action.text().replace("&", "")
             rows.append(f"<tr><td><b>{key}</b></td><td>{text}</td></tr>")
     return "<table>" + "".join(rows) + "</table>"
+
+
+class HelpMenu:
+    """Help > About and Keyboard shortcuts over ``window``; ``firmware`` says what to show."""
+
+    def __init__(self, window: QWidget, firmware: Callable[[], str]) -> None:
+        self._window = window
+        self._firmware = firmware
+
+    def about_text(self) -> str:
+        return about_text(self._firmware())
+
+    def show_about(self) -> None:
+        QMessageBox.about(self._window, f"About {APP_TITLE}", self.about_text())
+
+    def shortcuts_text(self) -> str:
+        return shortcuts_text(self._window.actions())
+
+    def show_shortcuts(self) -> None:
+        QMessageBox.information(self._window, "Keyboard shortcuts", self.shortcuts_text())

@@ -131,9 +131,9 @@ ACTIONS: tuple[Entry, ...] = (
       for name in THEMES),
     Action("resetLayoutAction", "&Reset layout", VIEW, "reset_layout"),
 
-    Action("shortcutsAction", "&Keyboard shortcuts", HELP, "show_shortcuts",
+    Action("shortcutsAction", "&Keyboard shortcuts", HELP, "help.show_shortcuts",
            shortcut=QKeySequence.StandardKey.HelpContents),
-    Action("aboutAction", "&About", HELP, "show_about"),
+    Action("aboutAction", "&About", HELP, "help.show_about"),
 )
 
 

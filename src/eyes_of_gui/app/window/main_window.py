@@ -7,29 +7,18 @@ docks whose layout is remembered (``settings``); the menus are built from the ta
 status sink), never from the window; then they are placed and wired. Commands from any panel
 go through ``LinkBridge.send``; their outcome comes back as a signal and is shown on the button
 that asked and in the status bar. The display timer (``DisplayController``) is the only path
-from received data to widgets. What the link does (connecting, lost, back, replaying) is shown
-here, in the connection panel, the status bar, the indicator and the title.
+from received data to widgets; ``LinkStatus`` says how the link is doing.
 """
 
 from __future__ import annotations
 
 import logging
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer, Slot
+from PySide6.QtCore import QSettings, Qt, Slot
 from PySide6.QtGui import QCloseEvent, QShowEvent
-from PySide6.QtWidgets import (
-    QApplication,
-    QDockWidget,
-    QFileDialog,
-    QHBoxLayout,
-    QLabel,
-    QMainWindow,
-    QMessageBox,
-    QWidget,
-)
+from PySide6.QtWidgets import QApplication, QDockWidget, QHBoxLayout, QMainWindow, QWidget
 
 from eyes_of_gui.app.plots.analysis_panel import AnalysisPanel
 from eyes_of_gui.app.plots.live_plots import LivePlots
@@ -43,16 +32,18 @@ from eyes_of_gui.app.session.display import DEFAULT_DISPLAY_RATE_HZ, DisplayCont
 from eyes_of_gui.app.session.resume import ResumeTracker
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.status_sink import StatusSink
-from eyes_of_gui.app.theme import ThemeManager, state_style
+from eyes_of_gui.app.theme import ThemeManager
 from eyes_of_gui.app.views.command_status import command_name, describe_result
-from eyes_of_gui.app.views.connection_panel import ConnectionPanel, describe_device
+from eyes_of_gui.app.views.connection_panel import ConnectionPanel
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_view import FrameView
 from eyes_of_gui.app.views.pid_panel import PidPanel
 from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.app.window import settings as window_settings
-from eyes_of_gui.app.window.about import APP_TITLE, about_text, shortcuts_text
+from eyes_of_gui.app.window.about import HelpMenu
 from eyes_of_gui.app.window.actions import build_menu_bar
+from eyes_of_gui.app.window.link_status import LinkStatus
+from eyes_of_gui.app.window.screenshot import ask_screenshot, save_screenshot
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import Command, GetPid, PidValues, SetTracking
 from eyes_of_gui.protocol.transports import url_scheme
@@ -60,9 +51,6 @@ from eyes_of_gui.recording.urlhandler.protocol_replay import SCHEME as REPLAY_SC
 from eyes_of_gui.recording.urlhandler.protocol_replay import parse_replay_url
 
 logger = logging.getLogger(__name__)
-
-STALL_WARNING_S = 1.0
-"""No byte for this long on an open link is shown as a warning (the device may be stopped)."""
 
 
 @dataclass
@@ -95,8 +83,6 @@ class MainWindow(QMainWindow):
         self.options = options or WindowOptions()
         self.settings = settings if settings is not None else QSettings()
         self._closed = False
-        self._target_label = ""
-        self._device_firmware: str | None = None
         self._demo = False
         self._resume = ResumeTracker()
 
@@ -118,6 +104,9 @@ class MainWindow(QMainWindow):
         self.queue = CommandQueue(self._send_queued)
         self.sender = CommandSender(self.bridge.send)
         self.status = StatusSink(self.statusBar(), self)
+        self.link_status = LinkStatus(self.bridge, self.connection, self.status,
+                                      self.setWindowTitle, parent=self)
+        self.help = HelpMenu(self, self.link_status.firmware_text)
         self.recording = RecordingControl(self.bridge, self.settings, self.status, self)
         self.replay = ReplayControl(self.bridge, self.settings, self.status, self)
         self.exporter = ExportControl(self.settings, self.status, lambda: self.replay.path, self)
@@ -134,13 +123,10 @@ class MainWindow(QMainWindow):
         overrides = {window_settings.THEME_KEY: self.options.theme,
                      window_settings.AUTO_RECONNECT_KEY: self.options.auto_reconnect}
         self._sizes_pending = not window_settings.restore(self, self.settings, overrides)
-        self._stall_timer = QTimer(self)
-        self._stall_timer.setObjectName("stallTimer")
-        self._stall_timer.setInterval(250)
-        self._stall_timer.timeout.connect(self._check_stall)
-        self._stall_timer.start()
+        self.link_status.stall_timer.timeout.connect(self._resume_if_back)
+        self.link_status.stall_timer.start()
         self.display.start()
-        self._update_title()
+        self.link_status.update_title()
         self.recording.record_at_connect(self.options.record)
         if self.options.replay is not None:
             self.replay.open(self.options.replay)
@@ -186,22 +172,15 @@ class MainWindow(QMainWindow):
         # Opaque contents: a label that changes repaints its box, not the dock under it too
         # (QDockWidget repaints its whole title bar, icons loaded anew, for any child region).
         widget.setAutoFillBackground(True)
-        dock.setWidget(widget)
-        dock.setFeatures(
-            QDockWidget.DockWidgetFeature.DockWidgetMovable
-            | QDockWidget.DockWidgetFeature.DockWidgetFloatable
-            | QDockWidget.DockWidgetFeature.DockWidgetClosable
-        )
+        dock.setWidget(widget)  # movable, floatable and closable: Qt's default
         self.addDockWidget(area, dock)
         return dock
 
     def _build_status_bar(self) -> None:
-        self.connection_indicator = QLabel("● disconnected")
-        self.connection_indicator.setObjectName("connectionIndicator")
-        self.connection_indicator.setToolTip("State of the link to the device")
+        self.connection_indicator = self.link_status.indicator
         self.statusBar().setObjectName("statusBar")
-        self.statusBar().addPermanentWidget(self.connection_indicator)
-        self.statusBar().addPermanentWidget(self.recording.indicator)
+        for indicator in (self.connection_indicator, self.recording.indicator):
+            self.statusBar().addPermanentWidget(indicator)
 
     def _connect_signals(self) -> None:
         self.controls.command_requested.connect(self.send_command)
@@ -209,11 +188,10 @@ class MainWindow(QMainWindow):
         bridge = self.bridge
         bridge.command_finished.connect(self._on_command_finished)
         bridge.connected.connect(self._on_connected)
-        bridge.connect_failed.connect(self._on_connect_failed)
-        bridge.lost.connect(self._on_lost)
-        bridge.reconnect_failed.connect(self._on_reconnect_failed)
-        bridge.disconnected.connect(self._on_disconnected)
         bridge.replay_started.connect(self._on_replay_started)
+        bridge.connect_failed.connect(self._on_connect_failed)
+        bridge.lost.connect(self._commands_off)
+        bridge.disconnected.connect(self._commands_off)
         self.connection.connect_requested.connect(self.connect_to)
         self.connection.disconnect_requested.connect(self.disconnect_link)
         self.connection.close_recording_requested.connect(self.replay.close_recording)
@@ -227,9 +205,6 @@ class MainWindow(QMainWindow):
             changed.connect(self._update_file_actions)
         self.display.timer.timeout.connect(self.recording.tick)
         self.display.timer.timeout.connect(self.replay.tick)
-
-    def save_settings(self) -> None:
-        window_settings.store(self, self.settings)
 
     # ------------------------------------------------------------------ view settings
 
@@ -305,12 +280,7 @@ class MainWindow(QMainWindow):
         self.replay.leave()
         self._clear_views()
         self._resume.forget()
-        self._target_label = _describe_target(url, target)
-        self.connection.set_state(f"connecting to {url} …", "info")
-        self.connection.set_busy(True)
-        self.connection.device_label.setText("")
-        self._set_indicator("connecting", "pending")
-        self._update_title()
+        self.link_status.opening(url, fallback=target is not None and target.fallback)
         self.recording.before_connect(url)
         self.bridge.connect_to(url, baudrate)
 
@@ -318,7 +288,8 @@ class MainWindow(QMainWindow):
     def disconnect_link(self) -> None:
         self.queue.clear()
         self.bridge.disconnect_link()
-        self._on_disconnected()
+        self._commands_off()
+        self.link_status.disconnected()
 
     def _clear_views(self) -> None:
         """A new source: nothing of the previous one stays on screen or in the rates."""
@@ -327,25 +298,14 @@ class MainWindow(QMainWindow):
         self.right_view.clear()
         self.readout.clear()
 
-    def _set_commands_enabled(self, enabled: bool) -> None:
-        self.controls.set_connected(enabled)
-        self.pid.set_connected(enabled)
-
     @Slot(object)
     def _on_connected(self, info: ConnectionInfo) -> None:
         device = info.device_info
-        self._device_firmware = device.firmware_version if device is not None else None
         if device is not None:
             for view in (self.left_view, self.right_view):
                 view.set_sensor_range(device.sensor_bits)
         self._set_commands_enabled(True)
-        self.connection.show_device(device)
         window_settings.remember_connection(self.settings, info.url, self.bridge.baudrate)
-        if info.different_device is not None:
-            self._show_different_device(info.different_device)
-        else:
-            self._show_connected(info)
-        self._update_title()
         same_device_back = info.reconnected and info.different_device is None
         self._resume.connected(same_device_back=same_device_back)
         if same_device_back:
@@ -355,91 +315,30 @@ class MainWindow(QMainWindow):
             self._demo = False
             self.queue.run(DEMO_COMMANDS)
 
-    def _show_connected(self, info: ConnectionInfo) -> None:
-        """The connection area and status bar after a connection or a reconnection."""
-        self.connection.set_state(
-            f"{'reconnected to' if info.reconnected else 'connected to'} {info.url}", "ok",
-            connected=True,
-        )
-        self._set_indicator("reconnected" if info.reconnected else "connected", "ok")
-        self.statusBar().showMessage(
-            f"{'Reconnected' if info.reconnected else 'Connected'} to {info.url}: "
-            f"{describe_device(info.device_info)}", 8000,
-        )
-
-    def _show_different_device(self, change: str) -> None:
-        """A reconnection found another device than the one lost: say so, once, in the
-        connection area and the status bar (what the lost one was doing is not resumed)."""
-        line = f"reconnected to a different device: {change}"
-        self.connection.set_state(line, "warn", connected=True)
-        self._set_indicator("reconnected to a different device", "warn")
-        self.statusBar().showMessage(f"{line}; its previous state was not restored", 15000)
-
-    @Slot(str)
-    def _on_connect_failed(self, message: str) -> None:
+    def _on_connect_failed(self, _message: str) -> None:
         self.queue.clear()
-        self.connection.set_state(message, "error", connected=False)
-        self._set_indicator("not connected", "error")
-        self.statusBar().showMessage(message, 15000)
-        self._set_commands_enabled(False)
-        self._update_title()
+        self._commands_off()
 
-    @Slot(str)
-    def _on_lost(self, reason: str) -> None:
-        self._set_commands_enabled(False)
-        again = " — reconnecting…" if self.bridge.auto_reconnect else ""
-        self.connection.set_state(f"LOST: {reason}{again}", "error")
-        self._set_indicator("connection lost", "error")
-        self.statusBar().showMessage(f"Connection lost: {reason}{again}", 15000)
-        self._update_title()
+    def _set_commands_enabled(self, enabled: bool) -> None:
+        self.controls.set_connected(enabled)
+        self.pid.set_connected(enabled)
 
-    @Slot(int, str)
-    def _on_reconnect_failed(self, attempt: int, message: str) -> None:
-        self.connection.set_state(f"LOST — reconnecting (attempt {attempt}): {message}", "error")
-        self._set_indicator(f"reconnecting ({attempt})", "error")
+    def _commands_off(self, *_: object) -> None:
+        """No device to command (not connected, lost, replaying)."""
+        self._set_commands_enabled(False)
 
     @Slot()
-    def _on_disconnected(self) -> None:
-        self._set_commands_enabled(False)
-        self.connection.set_state("disconnected", "info", connected=False)
-        self._set_indicator("disconnected", "off")
-        self._update_title()
-
-    def _set_indicator(self, text: str, level: str) -> None:
-        self.connection_indicator.setText(f"● {text}")
-        self.connection_indicator.setStyleSheet(state_style(level))
-
-    def _update_title(self) -> None:
-        state = self.bridge.state
-        suffix = ""
-        if state is LinkState.LOST:
-            suffix = " — connection lost"
-        elif state is LinkState.DISCONNECTED and self._target_label:
-            suffix = " — disconnected"
-        target = f" — {self._target_label}" if self._target_label else ""
-        self.setWindowTitle(f"{APP_TITLE}{target}{suffix}")
-
-    @Slot()
-    def _check_stall(self) -> None:
-        """A link that is open but silent is flagged, a stream that resumes is cleared; a device
-        back after an unplug is asked to do again what it did."""
-        if self.bridge.state is not LinkState.CONNECTED:
-            return
+    def _resume_if_back(self) -> None:
+        """A device back after an unplug is asked to do again what it was doing."""
         status = self.display.status
-        resume = self._resume.observe(status) if status is not None else []
+        if self.bridge.state is not LinkState.CONNECTED or status is None:
+            return
+        resume = self._resume.observe(status)
         if resume:
             self.statusBar().showMessage(
                 "Device came back: resuming " + ", ".join(command_name(c) for c in resume), 5000
             )
             self.queue.run(resume)
-        stats = self.bridge.stats()
-        if stats is None or stats.last_rx_monotonic_s is None:
-            return
-        silent_s = time.monotonic() - stats.last_rx_monotonic_s
-        if silent_s > STALL_WARNING_S:
-            self._set_indicator(f"connected, no data for {silent_s:.0f} s", "warn")
-        elif self.connection_indicator.text().startswith("● connected, no data"):
-            self._set_indicator("connected", "ok")
 
     # ------------------------------------------------------------------ replay mode
 
@@ -456,12 +355,7 @@ class MainWindow(QMainWindow):
                 view.set_sensor_range(bits)
         self.plots.clear()
         self._set_commands_enabled(False)
-        self.connection.set_state(f"replay: {path.name}", "info", connected=True)
-        self.connection.set_replay(path.name, str(path))
-        self.connection.device_label.setText("")
-        self._set_indicator("replay", "replay")
-        self._target_label = f"replay: {path.name}"
-        self._update_title()
+        self.link_status.replaying(path)
         self.analysis.set_recording(path)
         self.analysis_dock.setVisible(True)
         self._update_file_actions()
@@ -471,11 +365,9 @@ class MainWindow(QMainWindow):
             self.connection.device_label.setText(describe_recording(info.player))
 
     def _on_replay_left(self) -> None:
-        self.connection.set_replay(None)
+        self.link_status.replay_left()
         self.analysis.set_recording(None)
         self.analysis_dock.setVisible(False)
-        self._target_label = ""
-        self._update_title()
         self._update_file_actions()
 
     def _update_file_actions(self, *_: object) -> None:
@@ -518,39 +410,10 @@ class MainWindow(QMainWindow):
 
     def save_screenshot(self, path: str | Path) -> bool:
         """Write a PNG of the window; returns whether it was written."""
-        pixmap = self.grab()
-        ok = bool(pixmap.save(str(path), "PNG"))
-        if ok:
-            logger.info("screenshot saved to %s (%dx%d)", path, pixmap.width(), pixmap.height())
-        else:
-            logger.error("could not write the screenshot %s", path)
-        return ok
+        return save_screenshot(self, path)
 
     def ask_screenshot(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(
-            self, "Save screenshot", "eyes-of-screenshot.png", "PNG images (*.png)"
-        )
-        if path:
-            ok = self.save_screenshot(path)
-            self.statusBar().showMessage(
-                f"Screenshot saved to {path}" if ok else f"Could not write {path}", 6000
-            )
-
-    def about_text(self) -> str:
-        if self._device_firmware:
-            firmware = self._device_firmware
-        else:
-            firmware = "not reported" if self.bridge.is_connected else "not connected"
-        return about_text(firmware)
-
-    def show_about(self) -> None:
-        QMessageBox.about(self, f"About {APP_TITLE}", self.about_text())
-
-    def shortcuts_text(self) -> str:
-        return shortcuts_text(self.actions())
-
-    def show_shortcuts(self) -> None:
-        QMessageBox.information(self, "Keyboard shortcuts", self.shortcuts_text())
+        ask_screenshot(self.status)
 
     # ------------------------------------------------------------------ shutdown
 
@@ -570,8 +433,8 @@ class MainWindow(QMainWindow):
         if self._closed:
             return
         self._closed = True
-        self.save_settings()
-        self._stall_timer.stop()
+        window_settings.store(self, self.settings)
+        self.link_status.stall_timer.stop()
         self.statusBar().clearMessage()  # also stops the status bar's message timer
         self.display.stop()
         self.pid.shutdown()
@@ -582,9 +445,3 @@ class MainWindow(QMainWindow):
         self.sender.shutdown()
         logger.debug("main window shut down")
 
-
-def _describe_target(url: str, target: StartTarget | None) -> str:
-    if url.startswith("emulator://"):
-        fallback = target is not None and target.fallback
-        return "emulator (no hardware found)" if fallback else "emulator"
-    return url
