@@ -29,12 +29,11 @@ from PySide6.QtWidgets import QApplication
 import eyes_of_gui.sim  # noqa: F401
 from eyes_of_gui import __version__
 from eyes_of_gui.app.settings_file import settings_file_problem
-from eyes_of_gui.app.startup import choose_start_target
+from eyes_of_gui.app.startup import DEMO_SCENE, choose_start_target
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.app.window.settings import URL_KEY
 from eyes_of_gui.protocol.ports import list_ports
-from eyes_of_gui.sim.config import TIMINGS
-from eyes_of_gui.sim.scene import SCENES
+from eyes_of_gui.sim.config import DEFAULT_TIMING, SCENES, TIMINGS
 
 logger = logging.getLogger(__name__)
 
@@ -117,9 +116,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--baud", type=_baudrate, metavar="N", help="baud rate (default 921600)")
     parser.add_argument("--scene", choices=SCENES, metavar="NAME",
-                        help=f"emulator scene: {', '.join(SCENES)} (default walker)")
+                        help=f"emulator scene: {', '.join(SCENES)} (default {DEMO_SCENE})")
     parser.add_argument("--timing", choices=TIMINGS, metavar="NAME",
-                        help=f"emulator timing profile: {', '.join(TIMINGS)} (default paper)")
+                        help=f"emulator timing profile: {', '.join(TIMINGS)} "
+                             f"(default {DEFAULT_TIMING})")
     parser.add_argument(
         "--no-demo", action="store_true",
         help="with the emulator, don't start streaming, flow and tracking by themselves",

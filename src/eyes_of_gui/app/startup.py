@@ -9,8 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from eyes_of_gui.app.views.connection_panel import DEFAULT_SCENE, DEFAULT_TIMING, emulator_url
 from eyes_of_gui.protocol.ports import PortInfo
+from eyes_of_gui.sim.config import DEFAULT_TIMING, emulator_url
+
+DEMO_SCENE = "walker"
+"""The scene the app's emulator looks at unless told otherwise: one that moves, so the demo
+shows flow at once (the emulator's own default is ``sim.config.DEFAULT_SCENE``)."""
 
 
 @dataclass(frozen=True)
@@ -33,7 +37,7 @@ def choose_start_target(
     remembered_url: str | None,
     ports: list[PortInfo],
 ) -> StartTarget:
-    scene = scene or DEFAULT_SCENE
+    scene = scene or DEMO_SCENE
     timing = timing or DEFAULT_TIMING
     if port:
         is_emulator = port.startswith("emulator://")

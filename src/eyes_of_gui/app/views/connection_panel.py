@@ -12,7 +12,7 @@ In replay mode (``set_replay``) the port box gives way to ``replay: <file>`` and
 from __future__ import annotations
 
 import logging
-from urllib.parse import parse_qs, urlencode, urlsplit
+from urllib.parse import parse_qs, urlsplit
 
 from PySide6.QtCore import Signal
 from PySide6.QtGui import QIntValidator
@@ -27,25 +27,17 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.startup import DEMO_SCENE
 from eyes_of_gui.app.theme import state_style
 from eyes_of_gui.protocol.messages import HelloReply
 from eyes_of_gui.protocol.ports import PortInfo, list_ports
 from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
-from eyes_of_gui.sim.scene import SCENES
+from eyes_of_gui.sim.config import DEFAULT_TIMING, SCENES, TIMINGS, emulator_url
 
 logger = logging.getLogger(__name__)
 
 EMULATOR_ITEM = "emulator"
 BAUD_RATES = (115_200, 230_400, 460_800, 921_600, 1_000_000, 2_000_000)
-EMULATOR_SCENES = SCENES
-EMULATOR_TIMINGS = ("paper", "fast")
-DEFAULT_SCENE = "walker"
-DEFAULT_TIMING = "paper"
-
-
-def emulator_url(scene: str, timing: str, seed: int = 1) -> str:
-    return f"emulator://?{urlencode({'seed': seed, 'timing': timing, 'scene': scene})}"
-
 
 def describe_device(info: HelloReply | None) -> str:
     """Firmware and sensor geometry from the handshake, or why there is none."""
@@ -97,12 +89,13 @@ class ConnectionPanel(QWidget):
         self.baud_combo.setToolTip("Baud rate (the ST-Link virtual COM port and USB CDC ignore it)")
         self.scene_combo = QComboBox()
         self.scene_combo.setObjectName("sceneCombo")
-        self.scene_combo.addItems(EMULATOR_SCENES)
-        self.scene_combo.setCurrentText(DEFAULT_SCENE)
+        self.scene_combo.addItems(SCENES)
+        self.scene_combo.setCurrentText(DEMO_SCENE)
         self.scene_combo.setToolTip("What the emulated cameras look at")
         self.timing_combo = QComboBox()
         self.timing_combo.setObjectName("timingCombo")
-        self.timing_combo.addItems(EMULATOR_TIMINGS)
+        self.timing_combo.addItems(TIMINGS)
+        self.timing_combo.setCurrentText(DEFAULT_TIMING)
         self.timing_combo.setToolTip(
             "paper: the real sensor's 4.7 frames/s; fast: as fast as possible"
         )

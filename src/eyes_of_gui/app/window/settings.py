@@ -18,10 +18,11 @@ from PySide6.QtCore import QByteArray, QSettings
 
 from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S
 from eyes_of_gui.app.settings_file import MARKER_KEY
+from eyes_of_gui.app.startup import DEMO_SCENE
 from eyes_of_gui.app.theme import THEMES
-from eyes_of_gui.app.views.connection_panel import DEFAULT_SCENE, DEFAULT_TIMING
 from eyes_of_gui.app.views.frame_view import DEFAULT_ARROW_GAIN
 from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
+from eyes_of_gui.sim.config import DEFAULT_TIMING
 
 if TYPE_CHECKING:
     from eyes_of_gui.app.window.main_window import MainWindow
@@ -72,7 +73,7 @@ SETTINGS: tuple[Setting, ...] = (
     Setting(THEME_KEY, str, "system", lambda w, name: w.set_theme(name),
             lambda w: w.theme.name, valid=lambda name: name in THEMES),
     Setting(URL_KEY, str, "", lambda w, url: url and w.connection.set_target(url), None),
-    Setting("connection/scene", str, DEFAULT_SCENE, lambda w, s: w.connection.set_scene(s),
+    Setting("connection/scene", str, DEMO_SCENE, lambda w, s: w.connection.set_scene(s),
             lambda w: w.connection.scene_combo.currentText()),
     Setting("connection/timing", str, DEFAULT_TIMING, lambda w, t: w.connection.set_timing(t),
             lambda w: w.connection.timing_combo.currentText()),
