@@ -1,4 +1,5 @@
-"""Suite-wide settings: Qt runs offscreen, and no test leaves a thread running."""
+"""Suite-wide settings: Qt runs offscreen, no test leaves a thread running, and a window's
+settings go to a file of the test's own."""
 
 from __future__ import annotations
 
@@ -36,3 +37,11 @@ def _no_leaked_threads():
         thread.join(timeout=2.0)
     still = [t.name for t in leaked if t.is_alive()]
     assert not still, f"threads left running: {still}"
+
+
+@pytest.fixture
+def settings(tmp_path):
+    """A settings file of the test's own, so no test reads or writes the user's settings."""
+    from PySide6.QtCore import QSettings
+
+    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)

@@ -74,22 +74,37 @@ def test_store_stops_pairing_after_a_frame_without_its_flow():
     assert store.frame_awaits_flow
 
 
+class ManualClock:
+    """The host's monotonic clock, at ``now_s`` until the test moves it."""
+
+    def __init__(self) -> None:
+        self.now_s = 100.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
 @pytest.fixture
-def display(qtbot):
+def clock():
+    return ManualClock()
+
+
+@pytest.fixture
+def display(qtbot, clock):
     left, right = FrameView("left", "Left"), FrameView("right", "Right")
     readout, plots = ReadoutPanel(), LivePlots()
     controls, pid = ControlPanel(), PidPanel()
     for widget in (left, right, readout, plots, controls, pid):
         qtbot.addWidget(widget)
     controller = DisplayController(
-        store=TelemetryStore(), left=left, right=right, readout=readout, plots=plots,
-        controls=controls, pid=pid, link_stats=lambda: None,
+        store=TelemetryStore(clock=clock), left=left, right=right, readout=readout,
+        plots=plots, controls=controls, pid=pid, link_stats=lambda: None, clock_s=clock,
     )
     yield controller
     controller.stop()
 
 
-def test_frame_and_its_flow_are_shown_in_one_refresh(display, qtbot):
+def test_frame_and_its_flow_are_shown_in_one_refresh(display, qtbot, clock):
     store = display.store
     store.put(Status(1, 1, int(StatusFlags.FLOW_ON | StatusFlags.RUNNING), 0, 5, 0, 0, 211_300))
     store.put(stereo_frame(1))
@@ -100,8 +115,8 @@ def test_frame_and_its_flow_are_shown_in_one_refresh(display, qtbot):
 
     ticks_at_frame: list[int] = []
     display.frame_shown.connect(lambda _frame_id: ticks_at_frame.append(display.metrics.ticks))
-    # As if the last refresh were long ago, so the 60 Hz limit does not hold the frame anyway.
-    display._last_tick_s = float("-inf")
+    # The last refresh long ago, so the 60 Hz limit does not hold the frame anyway.
+    clock.now_s += 1.0
     with qtbot.waitSignal(display.frame_shown, timeout=2000) as blocker:
         store.put(stereo_frame(2))
         assert store.frame_awaits_flow
@@ -141,28 +156,25 @@ def test_a_frame_whose_flow_does_not_come_is_shown_anyway(display, qtbot):
     assert blocker.args == [2]
 
 
-def _clocked_readout(display, monkeypatch) -> tuple[list[float], list[float]]:
-    """The display on a clock the test sets (``now[0]``, s) and the times the readout was
-    written."""
-    now = [100.0]
-    monkeypatch.setattr(display_module.time, "monotonic", lambda: now[0])
+def _readout_writes(display, clock, monkeypatch) -> list[float]:
+    """The times (on ``clock``) the readout is written from now on."""
     writes: list[float] = []
     real_show_attitude = display.readout.show_attitude
     monkeypatch.setattr(display.readout, "show_attitude",
-                        lambda a: (writes.append(now[0]), real_show_attitude(a)))
-    return now, writes
+                        lambda a: (writes.append(clock.now_s), real_show_attitude(a)))
+    return writes
 
 
 def test_numbers_and_plots_follow_slow_frames_and_go_back_to_10_hz_without_them(
-        display, monkeypatch):
+        display, clock, monkeypatch):
     """At the paper's 4.7 frames/s the readout changes with each frame (one repaint per frame);
     when frames stop, it goes on at 10 Hz from the attitude stream."""
-    now, writes = _clocked_readout(display, monkeypatch)
+    writes = _readout_writes(display, clock, monkeypatch)
     store = display.store
     t_us = [0]
 
     def tick_at(t_s: float, frame_id: int | None = None) -> None:
-        now[0] = 100.0 + t_s
+        clock.now_s = 100.0 + t_s
         t_us[0] += 10_000
         store.put(Attitude(t_us[0], 1, 0, 0, 0, t_us[0] // 1000, 0, 0, (0, 0, 0), (0, 0, 0)))
         if frame_id is not None:
@@ -186,14 +198,14 @@ def test_numbers_and_plots_follow_slow_frames_and_go_back_to_10_hz_without_them(
     assert len(writes) >= 4, "back to the 10 Hz cadence"
 
 
-def test_economy_redraw_writes_numbers_twice_a_second(display, monkeypatch):
+def test_economy_redraw_writes_numbers_twice_a_second(display, clock, monkeypatch):
     """View > Economy redraw: the readout and plots at 2 Hz, whatever the frames do."""
-    now, writes = _clocked_readout(display, monkeypatch)
+    writes = _readout_writes(display, clock, monkeypatch)
     display.set_economy(True)
     redraws_before = display.plots.refresh_count
     assert display.economy
     for k in range(30):  # 3 s: attitude every 0.1 s, a frame every 0.2 s
-        now[0] = 100.0 + k * 0.1
+        clock.now_s = 100.0 + k * 0.1
         display.store.put(Attitude(k * 100_000, 1, 0, 0, 0, k, 0, 0, (0, 0, 0), (0, 0, 0)))
         if k % 2 == 0:
             display.store.put(stereo_frame(k + 1))

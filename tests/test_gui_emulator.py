@@ -8,7 +8,7 @@ import threading
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtCore import Qt, QTimer
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
 from eyes_of_gui.app.session.bridge import LinkState
@@ -23,11 +23,6 @@ from eyes_of_gui.protocol.messages import (
 )
 
 FAST = "emulator://?seed=1&timing=fast&fps=60&scene=walker"
-
-
-@pytest.fixture
-def settings(tmp_path):
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
 
 
 def _open(qtbot, settings, url: str, *, demo: bool = False, received: list | None = None):

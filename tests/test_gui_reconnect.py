@@ -9,7 +9,7 @@ streaming, flow, tracking); a stranger gets none of it.
 from __future__ import annotations
 
 import pytest
-from PySide6.QtCore import QSettings, QTimer
+from PySide6.QtCore import QTimer
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
 from eyes_of_gui.app.session.bridge import LinkBridge
@@ -25,11 +25,6 @@ WAIT_MS = 10_000
 LOST = f"Eyes OF emulator firmware {firmware.FIRMWARE_VERSION}"
 STRANGER_FIRMWARE = "eyes-of-emulator 2.0"
 FLOW_AND_TRACKING = StatusFlags.FLOW_ON | StatusFlags.TRACKING_ON
-
-
-@pytest.fixture
-def settings(tmp_path):
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
 
 
 @pytest.fixture

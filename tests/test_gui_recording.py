@@ -2,24 +2,15 @@
 
 from __future__ import annotations
 
-import errno
-
-import pytest
-from PySide6.QtCore import QSettings
-
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
 from eyes_of_gui.app.recording import recording_control
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import Hello, HelloReply, StereoFrame
 from eyes_of_gui.recording import MessageStream, RecordingReader
+from small_disk import SmallDisk
 
 FAST = "emulator://?seed=4&timing=fast&fps=60&scene=walker"
-
-
-@pytest.fixture
-def settings(tmp_path):
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
 
 
 def _window(qtbot, settings, **options) -> MainWindow:
@@ -105,17 +96,11 @@ def test_connecting_elsewhere_ends_the_recording(qtbot, settings, tmp_path):
     assert not window.recording.is_recording
 
 
-def test_a_failing_disk_is_said_plainly(qtbot, settings, tmp_path):
+def test_a_failing_disk_is_said_plainly(qtbot, settings, tmp_path, monkeypatch):
     window = _window(qtbot, settings)
     _connect(qtbot, window)
+    SmallDisk(capacity=20_000).install(monkeypatch)
     assert window.recording.start(tmp_path / "full.eofrec")
-    writer = window.bridge.recorder._writer
-    assert writer is not None
-
-    def full(*_args, **_kwargs):
-        raise OSError(errno.ENOSPC, "No space left on device")
-
-    writer.append = full
     qtbot.waitUntil(lambda: "No space left" in window.recording.indicator.text(), timeout=5000)
     assert window.recording.message_box is not None
     assert "No space left" in window.recording.message_box.text()

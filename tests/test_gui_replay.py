@@ -11,7 +11,6 @@ import threading
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QSettings
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
@@ -59,11 +58,6 @@ def recording(tmp_path_factory):
         link.close()
         recorder.stop()
     return path, frames
-
-
-@pytest.fixture
-def settings(tmp_path):
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
 
 
 def _replay(qtbot, settings, path, *, indexed: bool = True) -> MainWindow:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QSettings, QTimer
+from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication
 
 from eyes_of_gui.app.settings_file import MARKER_KEY, settings_file_problem
@@ -31,11 +31,6 @@ READOUT_NAMES = (
     "fusedDyLabel", "rotationLabel", "correctionLabel", "pitchLabel", "rollLabel", "yawLabel",
     "deviceFpsLabel", "displayFpsLabel", "latencyLabel", "linkStatsLabel",
 )
-
-
-@pytest.fixture
-def settings(tmp_path):
-    return QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
 
 
 @pytest.fixture

@@ -102,8 +102,11 @@ class DisplayController(QObject):
         link_stats: Callable[[], LinkStats | None],
         rate_hz: float = DEFAULT_DISPLAY_RATE_HZ,
         parent: QObject | None = None,
+        clock_s: Callable[[], float] = time.monotonic,
     ) -> None:
+        """``clock_s`` is the host's monotonic clock (s): the store's receive times are on it."""
         super().__init__(parent)
+        self._clock_s = clock_s
         self.store = store
         self.left, self.right = left, right
         self.readout, self.plots = readout, plots
@@ -168,7 +171,7 @@ class DisplayController(QObject):
             deadline_s = self._follow_deadline_s()
             wait_s = self._readout_period_s
             if deadline_s is not None:
-                wait_s = max(deadline_s - time.monotonic(), self._readout_period_s)
+                wait_s = max(deadline_s - self._clock_s(), self._readout_period_s)
             self.timer.start(round(wait_s * 1000))
 
     def _follow_deadline_s(self) -> float | None:
@@ -183,7 +186,7 @@ class DisplayController(QObject):
         """Something to show: tick as soon as the rate limit allows."""
         if not self._running:
             return
-        wait_s = self._last_tick_s + self._min_interval_s - time.monotonic()
+        wait_s = self._last_tick_s + self._min_interval_s - self._clock_s()
         if self.store.frame_awaits_flow:
             wait_s = max(wait_s, FLOW_WAIT_S)
         wait_ms = max(0, int(wait_s * 1000) + 1) if wait_s > 0 else 0
@@ -208,7 +211,7 @@ class DisplayController(QObject):
     def tick(self, force: bool = False) -> None:
         """One display refresh (the timer's slot); ``force`` skips the rate limits."""
         drained = self.store.drain()
-        now_s = time.monotonic()
+        now_s = self._clock_s()
         self._last_tick_s = now_s
         self.metrics.ticks += 1
         if drained.status is not None:
@@ -298,7 +301,7 @@ class DisplayController(QObject):
         self._pending_squal = (frame.left.squal, frame.right.squal)
         self._last_frame = frame
         self.clock.observe(frame.t_end_us, timed.t_rx_s)
-        shown_s = time.monotonic()
+        shown_s = self._clock_s()
         delay_s = shown_s - timed.t_rx_s
         start_s = self.clock.to_host_s(frame.t_start_us)
         m = self.metrics
