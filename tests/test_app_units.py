@@ -146,7 +146,7 @@ def test_store_keeps_newest_frame_and_counts_overwrites():
     assert drained.frames_received == 5
     assert drained.frames_overwritten == 4
     assert [f.report.frame_id for f in drained.flows] == [4]
-    assert drained.latest_attitude is not None and drained.latest_attitude.t_us == 10
+    assert [a.t_us for a in drained.attitudes] == [10]
     assert drained.status is not None and drained.status.frame_period_us == 211_300
     empty = store.drain()
     assert empty.frame is None and not empty.flows and empty.status is None

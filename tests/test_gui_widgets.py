@@ -8,7 +8,8 @@ from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QGroupBox, QWidget
 
-from eyes_of_gui.app.plots.live_plots import LivePlots, RangeKeeper, decimate
+from eyes_of_gui.app.plots.live_plots import LivePlots
+from eyes_of_gui.app.plots.series import RangeKeeper, decimate
 from eyes_of_gui.app.theme import ThemeManager
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_view import FrameView

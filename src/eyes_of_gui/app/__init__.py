@@ -1,6 +1,7 @@
-"""The desktop app (PySide6 + pyqtgraph): widgets, the link bridge and the command line.
+"""The desktop app (PySide6 + pyqtgraph), by job (docs/app.md has the table of modules).
 
-Everything here runs on the GUI thread except what ``bridge`` hands to the link's reader thread
-and its own connect worker. ``telemetry``, ``flow_verdict``, ``startup`` and
-``command_status`` are plain Python, testable without a window.
+``session`` the link, the hand-over of its messages and the display timer; ``views`` the panels;
+``plots`` the plots; ``recording`` record, replay and export; ``window`` the main window, its
+menus and settings; here the command line, the start target and the look (``theme``). Everything
+runs on the GUI thread but the link's reader and the workers each module names.
 """

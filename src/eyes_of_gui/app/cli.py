@@ -1,11 +1,8 @@
 """Command line of ``eyes-of-gui`` / ``python -m eyes_of_gui``: parse, set up Qt, run the window.
 
-Runs on the main thread, which becomes the GUI thread. Bad arguments end in argparse's usage
-error (exit 2) before Qt starts; a port that can't be opened is reported in the window and on
-stderr as one line, never as a traceback. ``--screenshot FILE --quit-after S`` runs the app for
-``S`` seconds, saves a PNG of the window and quits through the event loop (exit 0), offscreen
-when there is no display. ``--record FILE`` records the session from its first byte;
-``--replay FILE`` plays a recording instead of connecting.
+Main thread, which becomes the GUI thread. Bad arguments end in argparse's usage error (exit 2)
+before Qt starts; ``--screenshot FILE --quit-after S`` saves a PNG of the window after ``S``
+seconds and quits through the event loop, offscreen when there is no display.
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
 """The Analysis panel of replay mode: flow recomputed on the PC against the device's (GUI thread).
 
-The user picks an algorithm of ``eyes_of_gui.flow`` (paper, refined, or the paper's method in
-the device's fixed-point arithmetic), its ``dref`` and which frame the device used as the
-reference, and runs ``recording.analysis.analyse`` over the open recording on a worker thread
-(``eyes-of-analysis``, cancellable). The result is a table of the differences PC - device per
-component (count, mean, RMS, max |d|, share within the tolerance) and a plot of the device's
-and the recomputed fused dx/dy over the recording's time.
+An algorithm of ``eyes_of_gui.flow``, its ``dref`` and reference rule are run over the open
+recording by ``recording.analysis.analyse`` on ``eyes-of-analysis`` (cancellable); the result is
+a table of the differences PC - device per component and a plot of both fused dx/dy.
 """
 
 from __future__ import annotations
@@ -71,38 +68,27 @@ class AnalysisPanel(QWidget):
         self.comparison: FlowComparison | None = None
         self._job: RecordingJob | None = None
 
-        self.method_combo = QComboBox()
-        self.method_combo.setObjectName("analysisMethod")
+        self.method_combo = QComboBox(objectName="analysisMethod")
         for method in ANALYSIS_METHODS:
             self.method_combo.addItem(method, method)
             self.method_combo.setItemData(self.method_combo.count() - 1, METHOD_TIPS.get(
                 method, method), Qt.ItemDataRole.ToolTipRole)
-        self.dref_spin = QSpinBox()
-        self.dref_spin.setObjectName("analysisDref")
-        self.dref_spin.setRange(1, 8)
-        self.dref_spin.setToolTip("Step of the reference-frame differences, in pixels (paper: 1)")
-        self.reference_combo = QComboBox()
-        self.reference_combo.setObjectName("analysisReference")
+        self.dref_spin = QSpinBox(
+            objectName="analysisDref", minimum=1, maximum=8,
+            toolTip="Step of the reference-frame differences, in pixels (paper: 1)")
+        self.reference_combo = QComboBox(
+            objectName="analysisReference",
+            toolTip="fixed: the frame after SET_REFERENCE is the reference (the firmware); "
+                    "previous: each frame against the one before it")
         for reference in REFERENCES:
             self.reference_combo.addItem(reference, reference)
-        self.reference_combo.setToolTip(
-            "fixed: the frame after SET_REFERENCE is the reference (the firmware); previous: "
-            "each frame against the one before it"
-        )
-        self.run_button = QPushButton("Run analysis")
-        self.run_button.setObjectName("analysisRun")
+        self.run_button = QPushButton("Run analysis", objectName="analysisRun")
         self.run_button.clicked.connect(self.run)
-        self.cancel_button = QPushButton("Cancel")
-        self.cancel_button.setObjectName("analysisCancel")
-        self.cancel_button.setEnabled(False)
+        self.cancel_button = QPushButton("Cancel", objectName="analysisCancel", enabled=False)
         self.cancel_button.clicked.connect(self.cancel)
-        self.progress = QProgressBar()
-        self.progress.setRange(0, 1000)
-        self.progress.setTextVisible(False)
-        self.progress.setMaximumWidth(120)
-        self.status_label = QLabel("Open a recording to compare its flow.")
-        self.status_label.setObjectName("analysisStatus")
-        self.status_label.setWordWrap(True)
+        self.progress = QProgressBar(maximum=1000, textVisible=False, maximumWidth=120)
+        self.status_label = QLabel("Open a recording to compare its flow.",
+                                   objectName="analysisStatus", wordWrap=True)
 
         row = QHBoxLayout()
         for text, widget in (("Method", self.method_combo), ("dref", self.dref_spin),

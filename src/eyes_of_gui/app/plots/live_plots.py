@@ -1,21 +1,15 @@
 """Live plots: flow dx and dy over time, attitude over time, and the flow trajectory (GUI thread).
 
-Samples go into preallocated ring buffers as the display timer drains them; ``refresh`` redraws
-each curve with one ``setData`` from the last ``window_s`` seconds, at most ``max_rate_hz`` times a
-second and only the plots that got new samples. Time runs on the device's clock, shown as
-seconds before the plot's newest sample, so the x range is fixed and no autorange runs on it.
-Pausing freezes the picture while samples keep being recorded, so nothing is missing after
-resuming.
-
-The four plots sit in one row when each gets the width its axes and title need, else in a 2x2
-grid (a narrow window), so none is drawn cut off at the right.
+Samples go into ring buffers as the display timer drains them; ``refresh`` redraws, at most
+``max_rate_hz`` times a second, the plots that got new samples, on the device's clock as seconds
+before each plot's newest sample. Pause freezes the picture, not the recording. The four sit in
+one row when each gets the width its axes and title need, else in a 2x2 grid.
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterable
 
 import numpy as np
 import pyqtgraph as pg
@@ -34,8 +28,25 @@ from PySide6.QtWidgets import (
 
 from eyes_of_gui.app.plots.plot_items import HeadMarker, PathCurve
 from eyes_of_gui.app.plots.ring_buffer import RingBuffer
+from eyes_of_gui.app.plots.series import (
+    FDX,
+    FDY,
+    LDX,
+    LDY,
+    MAX_POINTS,
+    PITCH,
+    RDX,
+    RDY,
+    ROLL,
+    YAW,
+    RangeKeeper,
+    T,
+    attitude_rows,
+    decimate,
+    flow_rows,
+)
 from eyes_of_gui.app.views.live_view import for_live_data
-from eyes_of_gui.protocol.messages import Attitude, FlowReport, FlowValid
+from eyes_of_gui.protocol.messages import Attitude, FlowReport
 
 logger = logging.getLogger(__name__)
 
@@ -44,13 +55,8 @@ DEFAULT_WINDOW_S = 20.0
 MAX_WINDOW_S = 600.0
 DEFAULT_MAX_RATE_HZ = 10.0
 ATTITUDE_RATE_HZ = 5.0
-"""The attitude plot (100 samples/s) is redrawn 5 times a second: a redraw costs about as much
-as the paper's whole 4.7 frames/s flow stream, and the gimbal moves slowly (tau ~ 150 ms)."""
-
-# Flow buffer columns: time, then (dx, dy) for left, right, fused. Invalid values are NaN so the
-# curve shows a gap instead of a fake zero.
-_T, _LDX, _LDY, _RDX, _RDY, _FDX, _FDY = range(7)
-_PITCH, _ROLL, _YAW = 1, 2, 3
+"""The attitude plot (100 samples/s) is redrawn 5 times a second: a redraw is dear, and the
+gimbal moves slowly (tau ~ 150 ms)."""
 
 SERIES_COLOURS = {
     "left": (66, 135, 245),
@@ -66,101 +72,6 @@ MIN_TIME_PLOT_WIDTH_PX = 150
 RELAYOUT_HYSTERESIS_PX = 24
 """Back to one row only this much past the width it needs, so tick labels that change width
 with the data don't flip the layout to and fro."""
-EDGE_MARGIN = 0.05
-"""Data closer than this fraction of the range to an edge refits the range (the trajectory's
-current point must not sit on the border)."""
-HEADROOM = 0.75
-"""A refitted range is this many times the data's span on each side of its centre: the data
-fills two thirds of it, so a value that drifts (the yaw while tracking the walker) refits the
-axes 0.6 times a second instead of 1.4 with 0.6 (each refit redraws the axes)."""
-
-MAX_POINTS = 800
-"""Points per curve handed to pyqtgraph: about two per horizontal screen pixel of a plot."""
-
-
-def decimate(t: np.ndarray, values: np.ndarray, max_points: int = MAX_POINTS):
-    """Min/max ("peak") decimation of a time series, so every spike stays visible.
-
-    ``t`` is (n,), ``values`` (n, k). With more than ``max_points`` rows, rows are grouped in
-    equal bins (the oldest partial bin dropped) and each bin becomes two points, its minimum
-    and its maximum (NaN ignored, all-NaN bins stay NaN: gaps survive). Returns ``(t, values)``
-    with at most ``max_points`` rows.
-    """
-    n = t.shape[0]
-    if n <= max_points:
-        return t, values
-    size = -(-n // (max_points // 2))
-    bins = n // size
-    start = n - bins * size
-    tb = t[start:].reshape(bins, size)
-    vb = values[start:].reshape(bins, size, values.shape[1])
-    t_out = np.repeat(tb[:, [0, -1]].mean(axis=1), 2)
-    lo = np.fmin.reduce(vb, axis=1)
-    hi = np.fmax.reduce(vb, axis=1)
-    v_out = np.empty((2 * bins, values.shape[1]))
-    v_out[0::2] = lo
-    v_out[1::2] = hi
-    return t_out, v_out
-
-
-class RangeKeeper:
-    """An axis range with hysteresis, so most redraws leave the axes alone.
-
-    pyqtgraph's own autorange rescans every curve and re-lays the axes on each ``setData``,
-    which costs as much as drawing the curves. This range grows at once when data comes within
-    ``EDGE_MARGIN`` of an edge and shrinks only when the data fills less than a third of it.
-    """
-
-    def __init__(self, min_span: float) -> None:
-        self.min_span = min_span
-        self.range: tuple[float, float] | None = None
-
-    def fit(self, values: np.ndarray) -> tuple[float, float] | None:
-        """The new range for ``values`` (NaN ignored), or None when the current one is fine."""
-        finite = values[np.isfinite(values)]
-        if finite.size == 0:
-            return None
-        lo, hi = float(finite.min()), float(finite.max())
-        span = max(hi - lo, self.min_span)
-        if self.range is not None:
-            r_lo, r_hi = self.range
-            margin = EDGE_MARGIN * (r_hi - r_lo)
-            if r_lo + margin <= lo and hi <= r_hi - margin and span * 3.0 >= r_hi - r_lo:
-                return None
-        centre, half = (lo + hi) / 2.0, span * HEADROOM
-        self.range = (centre - half, centre + half)
-        return self.range
-
-    def reset(self) -> None:
-        self.range = None
-
-
-def flow_rows(reports: Iterable[FlowReport]) -> np.ndarray:
-    """(n, 7) array: device time (s) and left, right, fused dx, dy (px, NaN when invalid)."""
-    rows = []
-    for r in reports:
-        v = r.valid_flags
-        nan = float("nan")
-        lv = bool(v & FlowValid.LEFT_VALID)
-        rv = bool(v & FlowValid.RIGHT_VALID)
-        fv = bool(v & FlowValid.FUSED_VALID)
-        rows.append(
-            (
-                r.t_us * 1e-6,
-                r.left_dx if lv else nan, r.left_dy if lv else nan,
-                r.right_dx if rv else nan, r.right_dy if rv else nan,
-                r.fused_dx if fv else nan, r.fused_dy if fv else nan,
-            )
-        )
-    return np.array(rows, dtype=np.float64).reshape(-1, 7)
-
-
-def attitude_rows(attitudes: Iterable[Attitude]) -> np.ndarray:
-    """(n, 4) array: device time (s), pitch, roll, yaw (deg)."""
-    rows = [(a.t_us * 1e-6, a.pitch_deg, a.roll_deg, a.yaw_deg) for a in attitudes]
-    return np.array(rows, dtype=np.float64).reshape(-1, 4)
-
-
 class LivePlots(QWidget):
     """Four plots fed from ring buffers, with ``pausePlotsButton`` and ``plotWindowSpin``."""
 
@@ -178,20 +89,14 @@ class LivePlots(QWidget):
         self.set_max_rate(max_rate_hz)
         self.refresh_count = 0
 
-        self.pause_button = QPushButton("Pause")
-        self.pause_button.setObjectName("pausePlotsButton")
-        self.pause_button.setCheckable(True)
-        self.pause_button.setToolTip("Freeze the plots; samples are still recorded (Ctrl+P)")
-        self.window_spin = QDoubleSpinBox()
-        self.window_spin.setObjectName("plotWindowSpin")
-        self.window_spin.setRange(1.0, MAX_WINDOW_S)
-        self.window_spin.setDecimals(0)
-        self.window_spin.setValue(DEFAULT_WINDOW_S)
-        self.window_spin.setSuffix(" s")
-        self.window_spin.setToolTip("How much history the plots show")
-        self.clear_button = QPushButton("Clear")
-        self.clear_button.setObjectName("clearPlotsButton")
-        self.clear_button.setToolTip("Forget the recorded samples")
+        self.pause_button = QPushButton(
+            "Pause", objectName="pausePlotsButton", checkable=True,
+            toolTip="Freeze the plots; samples are still recorded (Ctrl+P)")
+        self.window_spin = QDoubleSpinBox(
+            objectName="plotWindowSpin", decimals=0, minimum=1.0, maximum=MAX_WINDOW_S,
+            value=DEFAULT_WINDOW_S, suffix=" s", toolTip="How much history the plots show")
+        self.clear_button = QPushButton("Clear", objectName="clearPlotsButton",
+                                        toolTip="Forget the recorded samples")
 
         bar = QHBoxLayout()
         bar.addWidget(self.pause_button)
@@ -351,7 +256,7 @@ class LivePlots(QWidget):
             return
         rows = flow_rows(reports)
         last = self.flow.last()
-        if last is not None and rows[0, _T] < last[_T]:
+        if last is not None and rows[0, T] < last[T]:
             logger.info("device clock went back (restart?): plots start again")
             self.clear()
         self.flow.extend(rows)
@@ -408,36 +313,36 @@ class LivePlots(QWidget):
         return drew
 
     def _draw_flow(self, window_s: float) -> None:
-        newest = float(self.flow.last()[_T])
-        flows = self.flow.since(_T, newest - window_s)
-        t, values = decimate(flows[:, _T] - newest, flows[:, 1:])
-        for side, (cx, cy) in (("left", (_LDX, _LDY)), ("right", (_RDX, _RDY)),
-                               ("fused", (_FDX, _FDY))):
+        newest = float(self.flow.last()[T])
+        flows = self.flow.since(T, newest - window_s)
+        t, values = decimate(flows[:, T] - newest, flows[:, 1:])
+        for side, (cx, cy) in (("left", (LDX, LDY)), ("right", (RDX, RDY)),
+                               ("fused", (FDX, FDY))):
             self.curves[f"{side}_dx"].setData(t, values[:, cx - 1])
             self.curves[f"{side}_dy"].setData(t, values[:, cy - 1])
-        self._fit(self.dx_plot, "dx", values[:, [_LDX - 1, _RDX - 1, _FDX - 1]])
-        self._fit(self.dy_plot, "dy", values[:, [_LDY - 1, _RDY - 1, _FDY - 1]])
+        self._fit(self.dx_plot, "dx", values[:, [LDX - 1, RDX - 1, FDX - 1]])
+        self._fit(self.dy_plot, "dy", values[:, [LDY - 1, RDY - 1, FDY - 1]])
         # A path in the plane can't be min/max-binned; every k-th point keeps its shape.
         stride = max(1, -(-flows.shape[0] // MAX_POINTS))
         path = flows[::-1][::stride][::-1]
-        self.curves["trajectory"].setData(path[:, _FDX], path[:, _FDY])
-        x_range = self._ranges["trajectory_x"].fit(flows[:, _FDX])
-        y_range = self._ranges["trajectory_y"].fit(flows[:, _FDY])
+        self.curves["trajectory"].setData(path[:, FDX], path[:, FDY])
+        x_range = self._ranges["trajectory_x"].fit(flows[:, FDX])
+        y_range = self._ranges["trajectory_y"].fit(flows[:, FDY])
         if x_range is not None or y_range is not None:
             self.trajectory_plot.setRange(
                 xRange=self._ranges["trajectory_x"].range,
                 yRange=self._ranges["trajectory_y"].range, padding=0.0,
             )
-        finite = np.isfinite(flows[:, _FDX])
+        finite = np.isfinite(flows[:, FDX])
         if finite.any():
             idx = int(np.flatnonzero(finite)[-1])
-            self.trajectory_head.setData([flows[idx, _FDX]], [flows[idx, _FDY]])
+            self.trajectory_head.setData([flows[idx, FDX]], [flows[idx, FDY]])
 
     def _draw_attitude(self, window_s: float) -> None:
         newest = float(self.attitude.last()[0])
         att = self.attitude.since(0, newest - window_s)
         ta, angles = decimate(att[:, 0] - newest, att[:, 1:4])
-        for name, col in (("pitch", _PITCH), ("roll", _ROLL), ("yaw", _YAW)):
+        for name, col in (("pitch", PITCH), ("roll", ROLL), ("yaw", YAW)):
             self.curves[name].setData(ta, angles[:, col - 1])
         self._fit(self.attitude_plot, "attitude", angles)
 
@@ -463,8 +368,7 @@ def _cache_static_parts(plot: pg.PlotItem) -> None:
     between repaints.
 
     They change only when a range, a label, a colour or the size changes (each invalidates its
-    cache), yet every new sample repaints the plot: with the axes cached a repaint costs about
-    30 % less, with title and legend too another 10 %. The text is cached on pyqtgraph's inner
+    cache), yet every new sample repaints the plot. The text is cached on pyqtgraph's inner
     text items: a cache on their ``LabelItem`` wrappers holds nothing, the text being drawn by
     the child item.
     """

@@ -1,11 +1,9 @@
 """Plot items drawn by Qt alone, for the live plots (GUI thread).
 
-pyqtgraph's ``PlotCurveItem`` and ``ScatterPlotItem`` run Python on every repaint: their
-``boundingRect`` rescans the data and maps pixel vectors, their ``paint`` checks a dozen
-options, and Qt asks for the bounding rect several times per repaint. At the paper's rate that
-was more than half of a plot update (2.9 -> 1.2 ms in isolation). These items hand Qt a ready
-``QPainterPath`` or a marker, so a repaint never enters Python; they keep the small part of
-pyqtgraph's interface the app and the legend use (``setData``, ``getData``, ``name``, ``opts``).
+pyqtgraph's ``PlotCurveItem`` and ``ScatterPlotItem`` run Python on every repaint (their
+``boundingRect`` rescans the data). These items hand Qt a ready ``QPainterPath`` or a marker, so
+a repaint never enters Python; they keep the part of pyqtgraph's interface the app and the
+legend use (``setData``, ``getData``, ``name``, ``opts``).
 """
 
 from __future__ import annotations

@@ -1,17 +1,12 @@
 """File > Export…: a recording to CSV tables or an NPZ file, on a worker thread (GUI thread).
 
-The export is ``recording.export_csv``/``export_npz``, which stream the file (constant memory)
-and build the output in a workspace of their own beside it; here it runs on the
-``eyes-of-export`` thread behind a progress dialog whose Cancel stops it leaving the folder as
-it was. The open recording is exported, or, outside replay mode, one the user chooses. An
-existing output is replaced only when it is an earlier export of ours and the user agrees;
-anything else is refused with its one-line reason. The summary (rows per table, and notes about
-a cut-off or damaged recording) is shown when it is done.
+``recording.export_csv``/``export_npz`` run on ``eyes-of-export`` behind a progress dialog whose
+Cancel leaves the folder as it was. An existing output is replaced only when it is an earlier
+export of ours and the user agrees; the summary is shown when it is done.
 """
 
 from __future__ import annotations
 
-import logging
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -31,8 +26,6 @@ from eyes_of_gui.recording.exporting import (
     check_out,
     default_out,
 )
-
-logger = logging.getLogger(__name__)
 
 THREAD_NAME = "eyes-of-export"
 FORMATS = {
@@ -153,10 +146,6 @@ class ExportControl(QObject):
         job.start()
         return True
 
-    def cancel(self) -> None:
-        if self._job is not None:
-            self._job.cancel()
-
     def shutdown(self) -> None:
         job = self._job
         if job is not None:
@@ -183,20 +172,13 @@ class ExportControl(QObject):
         if show:
             self._show(text, error=error)
         else:
-            self._tell(text, error=error)
+            self.status.show(text, 10000)
 
     def _show(self, text: str, *, error: bool) -> None:
         """``text`` in the status bar and in a message box; an error is signalled too."""
         self.message_box = self.status.tell("Export", text, name="exportMessage", error=error,
                                             timeout_ms=10000)
         if error:
-            self.failed.emit(text)
-
-    def _tell(self, text: str, *, error: bool) -> None:
-        """``text``'s first line in the status bar; an error is logged and signalled too."""
-        self.status.show(text, 10000)
-        if error:
-            logger.error("%s", text)
             self.failed.emit(text)
 
 

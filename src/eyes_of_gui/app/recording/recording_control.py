@@ -1,13 +1,9 @@
 """File > Record / Stop recording and the status-bar indicator (GUI thread).
 
-The bytes themselves are written by the bridge's ``Recorder`` from the link's threads, through
-the tap under every live link; this object only starts and stops it and shows how it goes. The
-indicator (red dot, elapsed time, size; the window places it) is refreshed from the display
-timer's tick: no signal per message. A recording that stops by itself (disk full, a pulled USB
-stick) is said plainly, in the indicator, the status bar and a message box, and ``failed``.
-
-``record_at_connect(path)`` is ``eyes-of-gui --record FILE``: the file is created when the
-connection starts, before the handshake, so the HELLO exchange is in it too.
+The bridge's ``Recorder`` writes the bytes from the link's threads; this starts and stops it,
+and the display timer's tick refreshes the indicator (the window places it). A recording that
+stops by itself (disk full) is said plainly and ``failed``. ``record_at_connect`` is ``--record
+FILE``: the file starts with the connection, so the handshake is in it.
 """
 
 from __future__ import annotations

@@ -1,11 +1,8 @@
 """One long pass over a recording (export, analysis, the replay index) on a named worker thread.
 
-The GUI thread creates a ``RecordingJob`` and calls ``start``; the work runs on a plain Python
-thread (``eyes-of-export``, ``eyes-of-analysis``...), with no Qt inside it but the queued signals
-it emits: ``progressed`` (fraction of the file read), then exactly one of ``succeeded`` (the
-result), ``failed`` (a one-line reason) or ``cancelled``. ``cancel`` makes the work's progress
-callback raise, which ends every pass of ``eyes_of_gui.recording`` leaving nothing behind.
-``shutdown`` cancels and joins, so no thread outlives the window.
+Created and started on the GUI thread; the work runs on a plain Python thread that emits only
+queued signals: ``progressed``, then one of ``succeeded``, ``failed`` (one line) or ``cancelled``.
+``cancel`` makes the progress callback raise; ``shutdown`` cancels and joins.
 """
 
 from __future__ import annotations

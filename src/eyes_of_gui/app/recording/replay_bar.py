@@ -59,9 +59,9 @@ class ReplayBar(QToolBar):
                                         lambda: self._step(+1))
         self.addSeparator()
         self.addWidget(QLabel(" Speed "))
-        self.speed_combo = QComboBox()
-        self.speed_combo.setObjectName("speedCombo")
-        self.speed_combo.setToolTip("Replay speed: times real time, or as fast as possible")
+        self.speed_combo = QComboBox(
+            objectName="speedCombo",
+            toolTip="Replay speed: times real time, or as fast as possible")
         for label, speed in SPEEDS:
             self.speed_combo.addItem(label, speed)
         self.speed_combo.setCurrentIndex(2)
@@ -70,17 +70,14 @@ class ReplayBar(QToolBar):
         )
         self.addWidget(self.speed_combo)
         self.addSeparator()
-        self.slider = QSlider(Qt.Orientation.Horizontal)
-        self.slider.setObjectName("timelineSlider")
-        self.slider.setToolTip("Timeline: drag or click to go to a moment of the recording")
-        self.slider.setMinimumWidth(240)
-        self.slider.setRange(0, 0)
+        self.slider = QSlider(
+            Qt.Orientation.Horizontal, objectName="timelineSlider", minimumWidth=240, maximum=0,
+            toolTip="Timeline: drag or click to go to a moment of the recording")
         self.slider.valueChanged.connect(self._on_slider_value)
         self.slider.sliderReleased.connect(self._on_slider_released)
         self.addWidget(self.slider)
-        self.position_label = QLabel("0:00.0 / 0:00.0")
-        self.position_label.setObjectName("positionLabel")
-        self.position_label.setMinimumWidth(210)
+        self.position_label = QLabel("0:00.0 / 0:00.0", objectName="positionLabel",
+                                     minimumWidth=210)
         self.addWidget(self.position_label)
         self.note_label = QLabel("")
         self.note_label.setObjectName("replayNote")
@@ -89,11 +86,8 @@ class ReplayBar(QToolBar):
         self.set_timeline_ready(False)
 
     def _button(self, name: str, text: str, tip: str, slot: object) -> QToolButton:
-        button = QToolButton()
-        button.setObjectName(name)
-        button.setText(text)
-        button.setToolTip(tip)
-        button.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        button = QToolButton(objectName=name, text=text, toolTip=tip,
+                             toolButtonStyle=Qt.ToolButtonStyle.ToolButtonTextOnly)
         if callable(slot):
             button.clicked.connect(slot)
         self.addWidget(button)

@@ -1,19 +1,9 @@
 """Replay mode: File > Open recording…, ``--replay FILE``, and the replay bar's player (GUI thread).
 
-A recording is opened like any port: the bridge connects to its ``replay://FILE`` URL, so what
-is shown went through the same Link, decoder, store and display as live data. The player's
-controls (pause, speed, seek, step) are those of the port's ``controller``, which the bridge
-hands over with ``replay_started``. The replay bar drives the player; the display timer's
-tick writes its position back (no signal per message). A seek first tells the telemetry store
-to drop everything until the frame sought to, so a frame read before the seek never flashes up
-ahead of it, and says ``rewound`` (the plots start again). The window shows the mode from
-``entered`` and ``left``; File > Close recording, the connection panel's "Close recording"
-button, or connecting to a port leaves it.
-
-The message index that seek and step need is built once on a worker thread
-(``eyes-of-replay-index``); until it is ready the bar plays and pauses only. A file that is not
-a recording, or of a newer format, is refused with its reason; a cut-off or damaged one plays
-what can be read and says so.
+A recording is opened like any port, by the bridge connecting to its ``replay://FILE``; the
+bar drives the port's player, and the display timer's tick writes its position back. A seek
+makes the store drop what was read before it. The index that seek and step need is built on
+``eyes-of-replay-index``. The window shows the mode from ``entered`` and ``left``.
 """
 
 from __future__ import annotations
@@ -68,7 +58,6 @@ class ReplayControl(QObject):
     entered = Signal(object)
     """The recording's ``Path``: the window now shows it (its ``header`` is known)."""
     left = Signal()
-    index_ready = Signal()
     rewound = Signal()
     """The player jumped back or elsewhere: samples shown so far are not before what comes."""
 
@@ -194,7 +183,6 @@ class ReplayControl(QObject):
         self.bar.set_note(self.note)
         if self.note:
             self.status.show(f"{self.path}: {self.note}", 15000)
-        self.index_ready.emit()
 
     def _on_index_failed(self, job: RecordingJob, message: str) -> None:
         if job is not self._job:
@@ -222,7 +210,6 @@ class ReplayControl(QObject):
     def set_speed(self, speed: float) -> None:
         """As choosing it in the bar (tests, automation)."""
         self.bar.set_speed(speed)
-        self._on_speed_chosen(speed)
 
     def play(self, playing: bool = True) -> None:
         self.bar.set_playing(playing)

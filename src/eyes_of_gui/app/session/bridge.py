@@ -1,25 +1,10 @@
 """LinkBridge: the only object of the app that touches a ``Link`` (lives on the GUI thread).
 
-Threads:
-
-- the link's reader thread calls ``TelemetryStore.put`` for each message (no Qt there) and, on a
-  port error, the bridge's loss callback, which only emits a queued signal;
-- one worker thread, ``eyes-of-connect``, opens, reopens and closes links, because a handshake
-  can take a second or two and must not freeze the window; it reports back by queued signals;
-- command outcomes complete a ``Future`` on the reader thread; its done-callback emits
-  ``command_finished``, delivered on the GUI thread.
-
-After a loss, with auto-reconnect on, a GUI-thread timer asks the worker to ``reopen`` the link
-(same URL, or the same USB device by VID/PID/serial number) with a growing interval. When what
-answers is another device (the Link compares name, firmware and USB serial number),
-``ConnectionInfo.different_device`` says so, and the window restores nothing of the lost one.
-
-Every source is a URL opened by ``connect_to``. Every live link reads through a
-``RecordingTransport`` put under it by the Link's ``wrap_transport`` hook, so ``recorder`` can
-start at any time and a recording carries on across a reconnect. A recording's ``replay://FILE``
-is opened the same way, without the handshake, the tap or reconnecting (its port refuses every
-command): state ``REPLAYING``, signal ``replay_started``, whose ``ConnectionInfo.player`` is the
-port's player.
+Every source is a URL opened by ``connect_to`` on the ``eyes-of-connect`` worker, which reports
+back by queued signals; the link's reader thread only stores messages and emits. A live link
+reads through the recorder's tap and is reopened after a loss (auto-reconnect, growing
+interval); a recording's ``replay://FILE`` has neither, nor a handshake, and ``replay_started``
+hands over its port's player. Command outcomes arrive as ``command_finished``.
 """
 
 from __future__ import annotations
@@ -144,10 +129,6 @@ class LinkBridge(QObject):
     def port_info(self) -> PortInfo | None:
         """The USB identity of the live link's port, when the OS lists it."""
         return self._link.port_info if self._link is not None else None
-
-    @property
-    def reconnect_attempt(self) -> int:
-        return self._reconnect_attempt
 
     def stats(self) -> LinkStats | None:
         return self._link.stats if self._link is not None else None

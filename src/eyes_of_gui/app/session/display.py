@@ -1,21 +1,9 @@
 """The display timer: drains the telemetry store and updates every widget once per tick.
 
-Runs on the GUI thread, at most 60 ticks a second. Each tick takes what the link's reader thread
-stored since the last one (the newest frame, every flow and attitude sample, the newest status),
-shows the frame, moves the arrows, and 10 times a second writes the readout and redraws the
-plots; twice a second it refreshes the rates and link statistics. While frames come slower
-than that (the paper's 4.7 frames/s), numbers and plots follow the frames instead: they change
-in the tick that shows each frame, so the window repaints once per frame rather than three
-times, and the numbers on screen belong to the frame on screen. If frames stop coming (a late
-frame: half an interval overdue), the 10 Hz cadence takes over again.
-
-The single-shot ``displayTimer`` is armed two ways: 100 ms after each tick (the slow cadence of
-numbers and plots), and, when the store reports a new frame or flow report (one queued wake-up
-per drain, however fast the device streams), for the earliest moment the 60 Hz limit allows;
-a frame whose FLOW report is on its way waits for it up to ``FLOW_WAIT_S``, so the image and its
-arrows change in one repaint. So a frame is shown within a few milliseconds at the paper's
-4.7 frames/s without polling at 60 Hz, and at 1000 frames/s the display runs at 60 Hz showing
-the newest frame.
+GUI thread, at most 60 ticks a second. Each tick shows the newest frame and its arrows; numbers
+and plots change 10 times a second, or with each frame while frames come slower than that, and
+rates twice a second. The single-shot ``displayTimer`` is armed 100 ms after each tick, and
+sooner when the store wakes it for a new frame or flow report (docs/app.md, "How it works").
 """
 
 from __future__ import annotations
@@ -50,8 +38,7 @@ logger = logging.getLogger(__name__)
 DEFAULT_DISPLAY_RATE_HZ = 60.0
 """Most ticks per second; also the fastest rate frames are drawn."""
 ECONOMY_READOUT_PERIOD_S = 0.5
-"""View > Economy redraw: numbers and plots twice a second (about a fifth less CPU at the
-paper's rate; frames and arrows as they come)."""
+"""View > Economy redraw: numbers and plots twice a second (frames and arrows as they come)."""
 READOUT_PERIOD_S = 0.1
 """Numbers and plots are redrawn 10 times a second (frames and arrows as they come): faster
 numbers are unreadable, and every repaint of the window costs the same whatever changed."""

@@ -1,26 +1,10 @@
 """Hand-over of decoded messages from the link's reader thread to the GUI thread (no Qt).
 
-The reader thread calls ``TelemetryStore.put`` for every message; it only stores: the newest
-STEREO_FRAME overwrites a single slot (the display can't show more than one per tick anyway, and
-the number overwritten is counted), FLOW and ATTITUDE reports go to bounded deques (the plots
-want every sample), STATUS keeps the latest, and other replies go to a small deque. The GUI
-thread's display timer calls ``drain`` once per tick. One lock, held for a few appends: the
-reader never waits on the GUI.
-
-The first frame or flow report after a drain calls ``wake`` (once, until the next drain), so the
-display can refresh as soon as there is something to show instead of polling; however fast the
-device streams, that is at most one wake-up per display refresh, never one per message.
-
-A device that sends each frame's FLOW report right after the frame (ours does, a few ms later)
-would otherwise cost two refreshes per frame, one for the image and one for its arrows. Once a
-frame's flow has followed it, the next frame is marked as awaiting its flow
-(``frame_awaits_flow``): the display may hold it back briefly, and that flow wakes the display
-again even before a drain. One frame without its flow ends the pairing until a flow follows a
-frame again.
-
-A replay seek calls ``clear(until_frame_id=...)`` before it restarts the player: what is
-stored, and everything the reader still decodes from bytes it read before the seek, is dropped
-until the frame sought to arrives, so no older frame is shown in between.
+The reader thread calls ``TelemetryStore.put``, which only stores (the newest frame in one slot,
+FLOW and ATTITUDE in bounded deques, the newest STATUS) under one short lock; the display timer
+``drain``s it on the GUI thread. The first frame or flow report after a drain calls ``wake``;
+a frame whose FLOW report follows it is ``frame_awaits_flow``; ``clear(until_frame_id=...)``
+drops what comes before a replay's seek target (docs/app.md, "How it works").
 """
 
 from __future__ import annotations
@@ -32,17 +16,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from eyes_of_gui.protocol.messages import (
-    Ack,
     Attitude,
     FlowReport,
     Message,
-    Nak,
     Status,
     StereoFrame,
 )
 
 DEFAULT_TELEMETRY_DEPTH = 8192
-DEFAULT_REPLY_DEPTH = 64
 
 
 @dataclass(frozen=True)
@@ -71,16 +52,8 @@ class Drained:
     flows: list[TimedFlow] = field(default_factory=list)
     attitudes: list[Attitude] = field(default_factory=list)
     status: Status | None = None
-    replies: list[Message] = field(default_factory=list)
     telemetry_overflow: int = 0
 
-    @property
-    def latest_flow(self) -> FlowReport | None:
-        return self.flows[-1].report if self.flows else None
-
-    @property
-    def latest_attitude(self) -> Attitude | None:
-        return self.attitudes[-1] if self.attitudes else None
 
 
 class TelemetryStore:
@@ -89,7 +62,6 @@ class TelemetryStore:
     def __init__(
         self,
         depth: int = DEFAULT_TELEMETRY_DEPTH,
-        reply_depth: int = DEFAULT_REPLY_DEPTH,
         clock: Callable[[], float] = time.monotonic,
         wake: Callable[[], None] | None = None,
     ) -> None:
@@ -103,7 +75,6 @@ class TelemetryStore:
         self._flows: deque[TimedFlow] = deque(maxlen=depth)
         self._attitudes: deque[Attitude] = deque(maxlen=depth)
         self._status: Status | None = None
-        self._replies: deque[Message] = deque(maxlen=reply_depth)
         self._overflow = 0
         self._last_frame_id: int | None = None
         self._flow_follows_frames = False
@@ -112,14 +83,12 @@ class TelemetryStore:
         self.discarded = 0
         """Messages dropped while waiting for the frame a seek asked for (``clear``)."""
         self.total_frames = 0
-        self.total_messages = 0
 
     def put(self, message: Message) -> None:
         """Store one decoded message (called on the link's reader thread)."""
         t_rx_s = self._clock()
         wake = False
         with self._lock:
-            self.total_messages += 1
             if self._discard_until_id is not None:
                 if (not isinstance(message, StereoFrame)
                         or message.frame_id != self._discard_until_id):
@@ -149,8 +118,6 @@ class TelemetryStore:
                 self._append(self._attitudes, message)
             elif isinstance(message, Status):
                 self._status = message
-            elif not isinstance(message, Ack | Nak):
-                self._replies.append(message)
         if wake and self.wake is not None:
             self.wake()
 
@@ -169,7 +136,6 @@ class TelemetryStore:
                 flows=list(self._flows),
                 attitudes=list(self._attitudes),
                 status=self._status,
-                replies=list(self._replies),
                 telemetry_overflow=self._overflow,
             )
             self._empty()
@@ -196,21 +162,21 @@ class TelemetryStore:
         self._flows.clear()
         self._attitudes.clear()
         self._status = None
-        self._replies.clear()
         self._overflow = 0
         self._wake_armed = True
         self._awaited_flow_id = None
 
     @property
     def frame_awaits_flow(self) -> bool:
-        """A frame is stored whose FLOW report is expected next (see the module docstring)."""
+        """A frame is stored whose FLOW report is expected next: the last frame's followed it,
+        so the display may hold this one back briefly and show both in one repaint."""
         with self._lock:
             return self._frame is not None and self._awaited_flow_id is not None
 
     def backlog(self) -> int:
         """Items waiting for the next drain (a growing backlog means the GUI can't keep up)."""
         with self._lock:
-            return len(self._flows) + len(self._attitudes) + len(self._replies)
+            return len(self._flows) + len(self._attitudes)
 
 
 class DeviceClock:

@@ -1,12 +1,8 @@
 """Connection panel: port list, baud rate, emulator options, connect/disconnect (GUI thread).
 
-The port combo lists the built-in emulator first, then the serial ports the OS reports with
-their description and USB VID:PID (likely platform ports, ST-Link VID 0x0483, marked); any URL
-pyserial understands can be typed in instead (``socket://host:port``, ``emulator://?...``). The
-panel only asks for a connection (``connect_requested``); the bridge does the opening.
-
-In replay mode (``set_replay``) the port box gives way to ``replay: <file>`` and the button reads
-"Close recording" (``close_recording_requested``); the live choice is kept and comes back after.
+The port combo lists the emulator, then the serial ports (likely platforms marked), or takes any
+URL typed in; the panel only asks (``connect_requested``), the bridge opens. In replay mode
+(``set_replay``) it shows ``replay: <file>`` and its button closes the recording.
 """
 
 from __future__ import annotations
@@ -64,59 +60,42 @@ class ConnectionPanel(QWidget):
         self._connected = False
         self._replay_name: str | None = None
 
-        self.port_combo = QComboBox()
-        self.port_combo.setObjectName("portCombo")
-        self.port_combo.setEditable(True)
-        self.port_combo.setInsertPolicy(QComboBox.InsertPolicy.NoInsert)
-        self.port_combo.setMinimumContentsLength(28)
-        self.port_combo.setSizeAdjustPolicy(
-            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon
-        )
-        self.port_combo.setToolTip(
-            "Serial port (★: likely the platform, ST-Link VID 0483), the built-in emulator, or "
-            "any URL: /dev/ttyACM0, COM3, socket://host:port, emulator://?scene=walker"
-        )
-        self.refresh_button = QPushButton("Refresh")
-        self.refresh_button.setObjectName("refreshPortsButton")
-        self.refresh_button.setToolTip("List the serial ports again")
-        self.baud_combo = QComboBox()
-        self.baud_combo.setObjectName("baudCombo")
-        self.baud_combo.setEditable(True)
+        self.port_combo = QComboBox(
+            objectName="portCombo", editable=True, insertPolicy=QComboBox.InsertPolicy.NoInsert,
+            minimumContentsLength=28,
+            sizeAdjustPolicy=QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon,
+            toolTip="Serial port (★: likely the platform, ST-Link VID 0483), the built-in "
+                    "emulator, or any URL: /dev/ttyACM0, COM3, socket://host:port, "
+                    "emulator://?scene=walker")
+        self.refresh_button = QPushButton("Refresh", objectName="refreshPortsButton",
+                                          toolTip="List the serial ports again")
+        self.baud_combo = QComboBox(
+            objectName="baudCombo", editable=True,
+            toolTip="Baud rate (the ST-Link virtual COM port and USB CDC ignore it)")
         self.baud_combo.setValidator(QIntValidator(300, 20_000_000, self))
-        for rate in BAUD_RATES:
-            self.baud_combo.addItem(str(rate))
+        self.baud_combo.addItems([str(rate) for rate in BAUD_RATES])
         self.baud_combo.setCurrentText(str(DEFAULT_BAUDRATE))
-        self.baud_combo.setToolTip("Baud rate (the ST-Link virtual COM port and USB CDC ignore it)")
-        self.scene_combo = QComboBox()
-        self.scene_combo.setObjectName("sceneCombo")
+        self.scene_combo = QComboBox(objectName="sceneCombo",
+                                     toolTip="What the emulated cameras look at")
         self.scene_combo.addItems(SCENES)
         self.scene_combo.setCurrentText(DEMO_SCENE)
-        self.scene_combo.setToolTip("What the emulated cameras look at")
-        self.timing_combo = QComboBox()
-        self.timing_combo.setObjectName("timingCombo")
+        self.timing_combo = QComboBox(
+            objectName="timingCombo",
+            toolTip="paper: the real sensor's 4.7 frames/s; fast: as fast as possible")
         self.timing_combo.addItems(TIMINGS)
         self.timing_combo.setCurrentText(DEFAULT_TIMING)
-        self.timing_combo.setToolTip(
-            "paper: the real sensor's 4.7 frames/s; fast: as fast as possible"
-        )
-        self.auto_reconnect_check = QCheckBox("Auto-reconnect")
-        self.auto_reconnect_check.setObjectName("autoReconnectCheck")
-        self.auto_reconnect_check.setChecked(True)
-        self.auto_reconnect_check.setToolTip("After an unplug, find the same device and reconnect")
-        self.connect_button = QPushButton("Connect")
-        self.connect_button.setObjectName("connectButton")
-        self.connect_button.setToolTip("Connect to the chosen port (Ctrl+L)")
-        self.replay_label = QLabel("")
-        self.replay_label.setObjectName("replayFileLabel")
-        self.replay_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
-        self.replay_label.setVisible(False)
-        self.state_label = QLabel("disconnected")
-        self.state_label.setObjectName("connectionStateLabel")
-        self.state_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
-        self.device_label = QLabel("")
-        self.device_label.setObjectName("deviceInfoLabel")
-        self.device_label.setToolTip("What the device said in the handshake")
-        self.device_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.auto_reconnect_check = QCheckBox(
+            "Auto-reconnect", objectName="autoReconnectCheck", checked=True,
+            toolTip="After an unplug, find the same device and reconnect")
+        self.connect_button = QPushButton("Connect", objectName="connectButton",
+                                          toolTip="Connect to the chosen port (Ctrl+L)")
+        ignored = QSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.replay_label = QLabel("", objectName="replayFileLabel", sizePolicy=ignored,
+                                   visible=False)
+        self.state_label = QLabel("disconnected", objectName="connectionStateLabel",
+                                  sizePolicy=ignored)
+        self.device_label = QLabel("", objectName="deviceInfoLabel", sizePolicy=ignored,
+                                   toolTip="What the device said in the handshake")
 
         outer = QVBoxLayout(self)
         outer.setContentsMargins(4, 2, 4, 2)
@@ -234,9 +213,6 @@ class ConnectionPanel(QWidget):
     def set_baudrate(self, baudrate: int) -> None:
         self.baud_combo.setCurrentText(str(baudrate))
 
-    def is_emulator(self) -> bool:
-        return self.url().startswith("emulator://")
-
     def _update_emulator_options(self, *_: object) -> None:
         emulator = self.target() == EMULATOR_ITEM
         for widget in (self.scene_combo, self.timing_combo, self.scene_label, self.timing_label):
@@ -266,11 +242,6 @@ class ConnectionPanel(QWidget):
             self._update_button()
             for widget in (self.port_combo, self.refresh_button):
                 widget.setEnabled(not connected)
-
-    @property
-    def replay_name(self) -> str | None:
-        """The file name of the open recording, None in live mode."""
-        return self._replay_name
 
     def set_replay(self, name: str | None, path: str = "") -> None:
         """Show that the recording ``name`` is open (or, with None, the live port box again).

@@ -1,9 +1,8 @@
 """Device controls, sections (3) to (7) of the paper's interface (GUI thread).
 
-Start / Stop, start flow with the current frame as reference, calibrate, a N/S/E/W arrow pad with
-a step size, and the tracking switch. Buttons only *request* a command (``command_requested``);
-the main window sends it through the link and feeds the outcome back with ``show_result``, which
-colours the button that asked and updates the last-command indicator.
+Start / Stop, Start flow, Calibrate, the N/S/E/W pad with its step and the tracking switch. A
+button only asks for its command (``command_requested``); ``show_result`` colours the button
+that asked and writes the last-command line.
 """
 
 from __future__ import annotations
@@ -100,20 +99,15 @@ class ControlPanel(QWidget):
         pad.addWidget(self.direction_buttons[Direction.W], 1, 0, Qt.AlignmentFlag.AlignCenter)
         pad.addWidget(self.direction_buttons[Direction.E], 1, 2, Qt.AlignmentFlag.AlignCenter)
         pad.addWidget(self.direction_buttons[Direction.S], 2, 1, Qt.AlignmentFlag.AlignCenter)
-        self.step_spin = QDoubleSpinBox()
-        self.step_spin.setObjectName("stepSpin")
-        self.step_spin.setRange(0.01, MAX_STEP_DEG)
-        self.step_spin.setDecimals(2)
-        self.step_spin.setSingleStep(0.5)
-        self.step_spin.setValue(DEFAULT_STEP_DEG)
-        self.step_spin.setSuffix("°")
-        self.step_spin.setToolTip("Step size of one move (arrow keys move too)")
+        self.step_spin = QDoubleSpinBox(
+            objectName="stepSpin", decimals=2, minimum=0.01, maximum=MAX_STEP_DEG,
+            singleStep=0.5, value=DEFAULT_STEP_DEG, suffix="°",
+            toolTip="Step size of one move (arrow keys move too)")
         pad.addWidget(self.step_spin, 1, 1)
 
-        self.command_status_label = QLabel("no command sent")
-        self.command_status_label.setObjectName("commandStatusLabel")
-        self.command_status_label.setToolTip("The device's answer to the last command")
-        self.command_status_label.setWordWrap(True)
+        self.command_status_label = QLabel(
+            "no command sent", objectName="commandStatusLabel", wordWrap=True,
+            toolTip="The device's answer to the last command")
         self.command_status_label.setMinimumHeight(
             2 * self.command_status_label.fontMetrics().lineSpacing()
         )

@@ -1,11 +1,8 @@
 """The graphics view under a frame view: a plain Qt scene in sensor-pixel coordinates (GUI thread).
 
 One scene unit is one sensor pixel, (0, 0) the top-left corner of pixel (row 0, col 0), y down as
-on the sensor, so items are placed in pixel coordinates without any conversion. The whole frame is
-fitted into the view with its aspect ratio kept, centred. Nothing here runs Python on a repaint
-but the items' own ``paint``: pyqtgraph's view, layout and view box, which this replaces, called
-into Python several times per repaint (their ``paintEvent``, ``prepareForPaint`` and
-``boundingRect``), and each new frame repaints the view.
+on the sensor; the whole frame is fitted into the view, aspect kept, centred. Nothing here runs
+Python on a repaint but the items' own ``paint`` (pyqtgraph's view box, which this replaces, did).
 """
 
 from __future__ import annotations

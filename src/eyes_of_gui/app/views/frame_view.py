@@ -1,9 +1,8 @@
 """One sensor's frame, pixel-exact, with the flow (red) and correction (green) arrows (GUI thread).
 
-Sections (1) and (2) of the paper's interface. The 18x18 frame is drawn with nearest-neighbour
-scaling and fixed grey levels (the sensor's full range, so a dark scene looks dark instead of being
-stretched), row 0 at the top. Arrows start at the frame centre; their length is the vector times a
-gain shown by a scale bar. An estimate the device marks invalid hides the arrow and says why.
+Sections (1) and (2) of the paper's interface: nearest-neighbour scaling, grey levels fixed to
+the sensor's range, row 0 at the top; arrows from the centre, times a gain the scale bar shows;
+an estimate the device marks invalid hides its arrow and says why.
 """
 
 from __future__ import annotations

@@ -11,7 +11,6 @@ View = TypeVar("View", bound=QGraphicsView)
 
 def for_live_data(view: View) -> View:
     """Drop the scene's BSP index: Qt's advice for a scene of a few items that change on every
-    refresh, where keeping the index costs more than it saves (GUI thread at the paper's rate
-    0.1-1.1 % of a core less in three side-by-side pairs, 0.6 % on average). Returns ``view``."""
+    refresh, where keeping the index costs more than it saves. Returns ``view``."""
     view.scene().setItemIndexMethod(QGraphicsScene.ItemIndexMethod.NoIndex)
     return view

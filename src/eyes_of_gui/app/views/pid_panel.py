@@ -1,10 +1,8 @@
 """PID panel: per-axis STorM32 gains, send and read back, and a step test (GUI thread).
 
-Spin boxes use the STorM32 BGC ranges (P 0.00..30.00, I 0..3200, D 0.0000..0.8000) and the wire's
-integer steps, so what is shown is exactly what is sent. Like the controls, the panel only
-*requests* commands; outcomes come back through ``show_result`` and read-back values through
-``show_pid``. The step test turns tracking off, moves one axis by a step, records that axis'
-attitude for a while and fits the first-order time constant of the paper's Fig. 14.
+The spin boxes use the STorM32 BGC ranges in the wire's integer steps, so what is shown is what
+is sent. The panel only asks for commands; ``show_result`` and ``show_pid`` bring the answers.
+The step test moves one axis and fits the first-order time constant of the paper's Fig. 14.
 """
 
 from __future__ import annotations
@@ -93,29 +91,20 @@ class PidPanel(QWidget):
             grid.addWidget(QLabel(text), 0, col)
         for row, axis in enumerate(Axis, start=1):
             name = axis.name.lower()
-            kp = QDoubleSpinBox()
-            kp.setRange(0.0, PID_LIMITS.kp_centi_max / 100)
-            kp.setDecimals(2)
-            kp.setSingleStep(0.1)
-            kp.setValue(DEFAULT_KP)
-            kp.setToolTip("Proportional gain, 0.00..30.00 (raise until low-frequency oscillation)")
-            ki = QSpinBox()
-            ki.setRange(0, PID_LIMITS.ki_max)
-            ki.setSingleStep(5)
-            ki.setValue(DEFAULT_KI)
-            ki.setToolTip("Integral gain, 0..3200 (smallest above zero: 5; raise until drift)")
-            kd = QDoubleSpinBox()
-            kd.setRange(0.0, PID_LIMITS.kd_tenthousandths_max / 10000)
-            kd.setDecimals(4)
-            kd.setSingleStep(0.005)
-            kd.setValue(DEFAULT_KD)
-            kd.setToolTip("Derivative gain, 0.0000..0.8000 (raise until high-frequency vibration)")
-            send = QPushButton("Send")
-            send.setToolTip(f"Send these {name} gains to the device")
-            read = QPushButton("Read")
-            read.setToolTip(f"Read the {name} gains in force on the device")
-            status = QLabel("—")
-            status.setFont(mono)
+            kp = QDoubleSpinBox(
+                maximum=PID_LIMITS.kp_centi_max / 100, decimals=2, singleStep=0.1,
+                value=DEFAULT_KP,
+                toolTip="Proportional gain, 0.00..30.00 (raise until low-frequency oscillation)")
+            ki = QSpinBox(
+                maximum=PID_LIMITS.ki_max, singleStep=5, value=DEFAULT_KI,
+                toolTip="Integral gain, 0..3200 (smallest above zero: 5; raise until drift)")
+            kd = QDoubleSpinBox(
+                maximum=PID_LIMITS.kd_tenthousandths_max / 10000, decimals=4, singleStep=0.005,
+                value=DEFAULT_KD,
+                toolTip="Derivative gain, 0.0000..0.8000 (raise until high-frequency vibration)")
+            send = QPushButton("Send", toolTip=f"Send these {name} gains to the device")
+            read = QPushButton("Read", toolTip=f"Read the {name} gains in force on the device")
+            status = QLabel("—", font=mono)
             for widget, suffix in ((kp, "KpSpin"), (ki, "KiSpin"), (kd, "KdSpin"),
                                    (send, "SendButton"), (read, "ReadButton"),
                                    (status, "PidStatusLabel")):
@@ -130,30 +119,20 @@ class PidPanel(QWidget):
 
         step_box = QGroupBox("Step test")
         form = QFormLayout()
-        self.step_axis_combo = QComboBox()
-        self.step_axis_combo.setObjectName("stepAxisCombo")
+        self.step_axis_combo = QComboBox(
+            objectName="stepAxisCombo",
+            toolTip="MOVE turns pitch (N/S) and yaw (E/W); roll has no step")
         for axis in STEP_AXES:
             self.step_axis_combo.addItem(axis.name.capitalize(), int(axis))
-        self.step_axis_combo.setToolTip("MOVE turns pitch (N/S) and yaw (E/W); roll has no step")
-        self.step_size_spin = QDoubleSpinBox()
-        self.step_size_spin.setObjectName("stepSizeSpin")
-        self.step_size_spin.setRange(0.5, 30.0)
-        self.step_size_spin.setValue(5.0)
-        self.step_size_spin.setSuffix("°")
-        self.step_duration_spin = QDoubleSpinBox()
-        self.step_duration_spin.setObjectName("stepDurationSpin")
-        self.step_duration_spin.setRange(0.3, 10.0)
-        self.step_duration_spin.setSingleStep(0.5)
-        self.step_duration_spin.setValue(1.5)
-        self.step_duration_spin.setSuffix(" s")
-        self.step_button = QPushButton("Run step test")
-        self.step_button.setObjectName("stepTestButton")
-        self.step_button.setToolTip(
-            "Switch tracking off, move the axis one step and fit a first-order response"
-        )
-        self.tau_label = QLabel("τ —")
-        self.tau_label.setObjectName("stepTauLabel")
-        self.tau_label.setFont(mono)
+        self.step_size_spin = QDoubleSpinBox(objectName="stepSizeSpin", minimum=0.5,
+                                             maximum=30.0, value=5.0, suffix="°")
+        self.step_duration_spin = QDoubleSpinBox(objectName="stepDurationSpin", minimum=0.3,
+                                                 maximum=10.0, singleStep=0.5, value=1.5,
+                                                 suffix=" s")
+        self.step_button = QPushButton(
+            "Run step test", objectName="stepTestButton",
+            toolTip="Switch tracking off, move the axis one step and fit a first-order response")
+        self.tau_label = QLabel("τ —", objectName="stepTauLabel", font=mono)
         form.addRow("axis", self.step_axis_combo)
         form.addRow("step", self.step_size_spin)
         form.addRow("record", self.step_duration_spin)

@@ -1,11 +1,9 @@
 """A sensor frame as a graphics item: pixel-exact, fixed levels, cheap to repaint (GUI thread).
 
-pyqtgraph's ``ImageItem`` is general (any dtype, levels scanned or given, LUTs, downsampling):
-for an 18x18 frame, rendering it cost more than the rest of the frame view. Here a frame is a
-``uint8`` array turned into colours by one 256-entry table (grey levels or a false-colour map
-over the sensor's range, rebuilt only when those change), then scaled by whole device pixels
-with nearest-neighbour repetition, once per frame and size. A repaint is a plain blit of that
-copy, however often the arrows over it move.
+A ``uint8`` frame is turned into colours by one 256-entry table (grey levels or a false-colour
+map over the sensor's range), then scaled by whole device pixels with nearest-neighbour
+repetition, once per frame and size; a repaint is a plain blit of that copy. pyqtgraph's
+general ``ImageItem`` cost more than the rest of the frame view.
 """
 
 from __future__ import annotations

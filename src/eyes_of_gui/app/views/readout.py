@@ -1,9 +1,7 @@
 """Numeric readout, section (8) of the paper's interface: the decoded numbers (GUI thread).
 
-Every field is a monospace QLabel with an object name (``leftDxLabel``, ``fusedDyLabel``,
-``rotationLabel``, ``correctionLabel``, ``pitchLabel``, ``deviceFpsLabel``, ``linkStatsLabel``...)
-and a fixed width, so values don't make the layout jitter. Widgets are only written from the
-display timer's tick, with values already decoded by the protocol layer.
+Every field is a monospace QLabel of fixed size with an object name (``leftDxLabel``,
+``pitchLabel``, ``linkStatsLabel``...), written only from the display timer's tick.
 """
 
 from __future__ import annotations
@@ -147,7 +145,7 @@ class ReadoutPanel(QWidget):
     def _fill_fields(self) -> None:
         """Value fields are opaque, filled with the colour of the box around them: a new value
         then repaints the field alone, not its group box, whose frame the style redraws each
-        time (0.2 % of a core at the paper's rate)."""
+        time."""
         interior = group_box_interior()
         for label in self.labels.values():
             palette = label.palette()
