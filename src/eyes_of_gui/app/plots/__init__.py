@@ -1,1 +1,2 @@
-"""Plots: the live plots and their Qt-only items, and the Analysis tab's plot (GUI thread)."""
+"""The live plots: flow, attitude and trajectory, their ring buffers, series maths and Qt-only
+plot items (GUI thread). A new live plot goes in ``live_plots``."""

@@ -20,8 +20,8 @@ from PySide6.QtCore import QSettings, Qt, Slot
 from PySide6.QtGui import QCloseEvent, QShowEvent
 from PySide6.QtWidgets import QApplication, QDockWidget, QHBoxLayout, QMainWindow, QWidget
 
-from eyes_of_gui.app.plots.analysis_panel import AnalysisPanel
 from eyes_of_gui.app.plots.live_plots import LivePlots
+from eyes_of_gui.app.recording.analysis_panel import AnalysisPanel
 from eyes_of_gui.app.recording.export_control import ExportControl
 from eyes_of_gui.app.recording.recording_control import RecordingControl
 from eyes_of_gui.app.recording.replay_control import ReplayControl, describe_recording
