@@ -12,20 +12,19 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 from PySide6.QtCore import QByteArray, QSettings
+from PySide6.QtGui import QAction
 
-from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S
+from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S, LivePlots
 from eyes_of_gui.app.settings_file import MARKER_KEY
 from eyes_of_gui.app.startup import DEMO_SCENE
-from eyes_of_gui.app.theme import THEMES
-from eyes_of_gui.app.views.frame_view import DEFAULT_ARROW_GAIN
+from eyes_of_gui.app.theme import THEMES, ThemeManager
+from eyes_of_gui.app.views.connection_panel import ConnectionPanel
+from eyes_of_gui.app.views.frame_view import DEFAULT_ARROW_GAIN, FrameView
 from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
 from eyes_of_gui.sim.config import DEFAULT_TIMING
-
-if TYPE_CHECKING:
-    from eyes_of_gui.app.window.main_window import MainWindow
 
 SETTINGS_VERSION = 1
 DEFAULT_SIZE = (1280, 800)
@@ -37,6 +36,31 @@ THEME_KEY = "view/theme"
 AUTO_RECONNECT_KEY = "connection/auto_reconnect"
 
 
+class Remembered(Protocol):
+    """What of the main window is remembered: its geometry and layout (Qt's), the menu entries,
+    panels and view settings the table shows saved values in and reads them from."""
+
+    menu_actions: dict[str, QAction]
+    connection: ConnectionPanel
+    plots: LivePlots
+    left_view: FrameView
+    theme: ThemeManager
+
+    def set_arrow_gain(self, gain: float) -> None: ...
+
+    def set_theme(self, name: str) -> None: ...
+
+    def saveGeometry(self) -> QByteArray: ...  # noqa: N802 (Qt's names)
+
+    def restoreGeometry(self, geometry: QByteArray) -> bool: ...  # noqa: N802
+
+    def saveState(self, version: int = 0) -> QByteArray: ...  # noqa: N802
+
+    def restoreState(self, state: QByteArray, version: int = 0) -> bool: ...  # noqa: N802
+
+    def resize(self, width: int, height: int) -> None: ...
+
+
 @dataclass(frozen=True)
 class Setting:
     """One remembered value (see the module docstring)."""
@@ -44,8 +68,8 @@ class Setting:
     key: str
     type: type
     default: Any
-    show: Callable[[MainWindow, Any], object]
-    read: Callable[[MainWindow], Any] | None
+    show: Callable[[Remembered, Any], object]
+    read: Callable[[Remembered], Any] | None
     valid: Callable[[Any], bool] = bool
 
 
@@ -54,11 +78,6 @@ def _checked(key: str, action: str, default: bool) -> Setting:
     return Setting(key, bool, default,
                    lambda w, on: w.menu_actions[action].setChecked(on),
                    lambda w: w.menu_actions[action].isChecked(), valid=lambda _on: True)
-
-
-def _show_auto_reconnect(window: MainWindow, on: bool) -> None:
-    window.connection.auto_reconnect_check.setChecked(on)
-    window.bridge.set_auto_reconnect(on)
 
 
 SETTINGS: tuple[Setting, ...] = (
@@ -79,7 +98,8 @@ SETTINGS: tuple[Setting, ...] = (
             lambda w: w.connection.timing_combo.currentText()),
     Setting(BAUDRATE_KEY, int, DEFAULT_BAUDRATE, lambda w, b: w.connection.set_baudrate(b),
             None, valid=lambda b: b > 0),
-    Setting(AUTO_RECONNECT_KEY, bool, True, _show_auto_reconnect,
+    Setting(AUTO_RECONNECT_KEY, bool, True,
+            lambda w, on: w.connection.auto_reconnect_check.setChecked(on),
             lambda w: w.connection.auto_reconnect_check.isChecked(), valid=lambda _on: True),
 )
 
@@ -93,7 +113,7 @@ def value(settings: QSettings, setting: Setting) -> Any:
     return saved if setting.valid(saved) else setting.default
 
 
-def restore(window: MainWindow, settings: QSettings, overrides: Mapping[str, Any]) -> bool:
+def restore(window: Remembered, settings: QSettings, overrides: Mapping[str, Any]) -> bool:
     """Show what was saved (``overrides``, by key, win: the command line's); returns whether a
     saved dock layout was restored."""
     geometry = settings.value(GEOMETRY_KEY)
@@ -111,7 +131,7 @@ def restore(window: MainWindow, settings: QSettings, overrides: Mapping[str, Any
     return bool(restored)
 
 
-def store(window: MainWindow, settings: QSettings) -> None:
+def store(window: Remembered, settings: QSettings) -> None:
     """Save what ``restore`` shows (the connection itself is saved when it succeeds)."""
     settings.setValue(MARKER_KEY, SETTINGS_VERSION)
     settings.setValue(GEOMETRY_KEY, window.saveGeometry())
