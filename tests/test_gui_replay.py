@@ -24,6 +24,7 @@ from eyes_of_gui.protocol.transports import open_transport
 from eyes_of_gui.recording import Recorder, RecordingTransport
 from eyes_of_gui.recording.export_csv import export_csv, read_csv_table
 from eyes_of_gui.recording.export_npz import load_npz
+from eyes_of_gui.recording.urlhandler.protocol_replay import replay_url
 from folder_snapshot import snapshot
 
 EMULATOR = "emulator://?seed=5&timing=fast&fps=60&scene=walker"
@@ -323,6 +324,18 @@ def test_close_recording_and_connecting_leave_replay_mode(qtbot, settings, recor
     assert not window.replay.active
     assert window.controls.start_button.isEnabled()
     assert window.menu_actions["recordAction"].isEnabled()
+
+
+def test_a_replay_url_given_as_the_port_opens_replay_mode(qtbot, settings, recording):
+    path, _ = recording
+    window = MainWindow(WindowOptions(demo=False), settings=settings)
+    qtbot.addWidget(window)
+    window.show()
+    window.connect_to(replay_url(path, speed=2.0), 921600)
+    qtbot.waitUntil(lambda: window.bridge.state is LinkState.REPLAYING, timeout=5000)
+    assert window.replay.active and window.replay.bar.isVisible()
+    qtbot.waitUntil(lambda: window.replay.source is not None, timeout=5000)
+    assert window.replay.source.speed == 2.0
 
 
 def test_connection_panel_says_what_is_open_and_closes_the_recording(qtbot, settings,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from operator import attrgetter
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication
 
 from eyes_of_gui.app.settings_file import MARKER_KEY, settings_file_problem
+from eyes_of_gui.app.window.actions import ACTIONS, Action
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import (
     PROTOCOL_MAJOR,
@@ -95,6 +97,13 @@ def test_view_menu_toggles_overlays_and_false_colour(window):
     assert window.left_view.image_item.colour_map is not None
     window.set_arrow_gain(8.0)
     assert window.right_view.arrow_gain == 8.0
+
+
+def test_every_menu_entry_calls_something_the_window_has(window):
+    for entry in ACTIONS:
+        if isinstance(entry, Action):
+            assert callable(attrgetter(entry.slot)(window)), entry.name
+            assert window.menu_actions[entry.name].text() == entry.text
 
 
 def test_themes_apply_and_come_back(window):
