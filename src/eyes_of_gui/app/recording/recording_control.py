@@ -83,10 +83,8 @@ class RecordingControl(QObject):
         self._needs_handshake = False
         self._shown_text = ""
         self.message_box: QMessageBox | None = None
-        self.indicator = QLabel("")
-        self.indicator.setObjectName("recordingIndicator")
-        self.indicator.setToolTip("Recording: elapsed time and file size")
-        self.indicator.setVisible(False)
+        self.indicator = QLabel("", objectName="recordingIndicator", visible=False,
+                                toolTip="Recording: elapsed time and file size")
         bridge.connected.connect(self._on_connected)
 
     # ------------------------------------------------------------------ state

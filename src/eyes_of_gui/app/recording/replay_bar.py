@@ -79,9 +79,7 @@ class ReplayBar(QToolBar):
         self.position_label = QLabel("0:00.0 / 0:00.0", objectName="positionLabel",
                                      minimumWidth=210)
         self.addWidget(self.position_label)
-        self.note_label = QLabel("")
-        self.note_label.setObjectName("replayNote")
-        self.note_label.setStyleSheet(state_style("warn"))
+        self.note_label = QLabel("", objectName="replayNote", styleSheet=state_style("warn"))
         self.addWidget(self.note_label)
         self.set_timeline_ready(False)
 

@@ -132,9 +132,7 @@ class ControlPanel(QWidget):
         self.set_connected(False)
 
     def _button(self, name: str, text: str, tooltip: str) -> QPushButton:
-        button = QPushButton(text)
-        button.setObjectName(name)
-        button.setToolTip(tooltip)
+        button = QPushButton(text, objectName=name, toolTip=tooltip)
         self.buttons[name] = button
         return button
 

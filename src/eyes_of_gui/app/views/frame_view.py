@@ -93,10 +93,9 @@ class FrameView(QWidget):
         self.scale_text.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
         scene.addItem(self.scale_text)
 
-        self.hover_label = QLabel("hover a pixel")
-        self.hover_label.setObjectName(f"{name}HoverLabel")
-        self.hover_label.setFont(mono)
-        self.hover_label.setToolTip("Row, column and raw value of the pixel under the mouse")
+        self.hover_label = QLabel(
+            "hover a pixel", objectName=f"{name}HoverLabel", font=mono,
+            toolTip="Row, column and raw value of the pixel under the mouse")
 
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)

@@ -154,10 +154,7 @@ class ReadoutPanel(QWidget):
             label.setAutoFillBackground(True)
 
     def _field(self, name: str, widest: str, tooltip: str, lines: int = 1) -> QLabel:
-        label = QLabel(NO_VALUE)
-        label.setObjectName(name)
-        label.setFont(self._mono)
-        label.setToolTip(tooltip)
+        label = QLabel(NO_VALUE, objectName=name, font=self._mono, toolTip=tooltip)
         metrics = label.fontMetrics()
         # A fixed size: new text never asks the window for a new layout, and the value
         # columns don't jitter.

@@ -39,13 +39,10 @@ class LinkStatus(QObject):
         self._clock_s = clock_s
         self._target = ""
         self._firmware: str | None = None
-        self.stall_timer = QTimer(self)
-        self.stall_timer.setObjectName("stallTimer")
-        self.stall_timer.setInterval(STALL_CHECK_MS)
+        self.stall_timer = QTimer(self, objectName="stallTimer", interval=STALL_CHECK_MS)
         self.stall_timer.timeout.connect(self.check_stall)
-        self.indicator = QLabel("● disconnected")
-        self.indicator.setObjectName("connectionIndicator")
-        self.indicator.setToolTip("State of the link to the device")
+        self.indicator = QLabel("● disconnected", objectName="connectionIndicator",
+                                toolTip="State of the link to the device")
         bridge.connected.connect(self._on_connected)
         bridge.connect_failed.connect(self._on_connect_failed)
         bridge.lost.connect(self._on_lost)
