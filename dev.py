@@ -69,22 +69,41 @@ def ensure_venv(extras: tuple[str, ...]) -> Path:
     return python
 
 
-def check_qt(python: Path) -> None:
-    """Fail with a plain instruction when a system library that Qt needs is missing."""
+def window_platform() -> str:
+    """The Qt platform the app will use: X11 where a display is set on Linux, else offscreen
+    (or whatever ``QT_QPA_PLATFORM`` asks for)."""
+    chosen = os.environ.get("QT_QPA_PLATFORM")
+    if chosen:
+        return chosen
+    on_x11 = sys.platform.startswith("linux") and os.environ.get("DISPLAY")
+    return "xcb" if on_x11 else "offscreen"
+
+
+def check_qt(python: Path, platform: str = "offscreen") -> None:
+    """Fail with a plain instruction when a system library that Qt needs on ``platform`` is
+    missing (on X11, Qt would otherwise abort the app with a message that names no package)."""
     probe = "from PySide6 import QtGui, QtWidgets; QtWidgets.QApplication([])"
-    env = {**os.environ, "QT_QPA_PLATFORM": "offscreen"}
+    env = {**os.environ, "QT_QPA_PLATFORM": platform}
     result = subprocess.run(
         [str(python), "-c", probe], env=env, capture_output=True, text=True, check=False
     )
     if result.returncode == 0:
         return
     missing = re.findall(r"(lib[\w.+-]+\.so[\w.]*): cannot open shared object file", result.stderr)
+    said = "  Qt said:\n    " + "\n    ".join(result.stderr.strip().splitlines()[-5:])
+    if platform == "xcb" and not missing:
+        sys.exit(
+            f"dev.py: Qt cannot open a window on the display {os.environ.get('DISPLAY')}: its "
+            "X11 plugin needs more system libraries.\n"
+            f"  On Debian/Ubuntu: sudo apt-get install {QT_DISPLAY_PACKAGES}\n"
+            "  Or run it without a window: QT_QPA_PLATFORM=offscreen python3 dev.py run "
+            "--screenshot shot.png --quit-after 8\n" + said
+        )
     what = f"the system library {', '.join(sorted(set(missing)))}" if missing else "Qt"
     sys.exit(
         f"dev.py: Qt cannot start: {what} is missing.\n"
         f"  On Debian/Ubuntu: sudo apt-get install {QT_SYSTEM_PACKAGES}\n"
-        f"  For a real display also: sudo apt-get install {QT_DISPLAY_PACKAGES}\n"
-        f"  Qt said:\n    " + "\n    ".join(result.stderr.strip().splitlines()[-5:])
+        f"  For a real display also: sudo apt-get install {QT_DISPLAY_PACKAGES}\n" + said
     )
 
 
@@ -118,7 +137,7 @@ def run_app(app_args: list[str]) -> int:
     """
     installed = next((e for e in (("test",), ("test", "bench")) if is_installed(e)), ())
     python = ensure_venv(installed)
-    check_qt(python)
+    check_qt(python, window_platform())
     return run_child([str(python), "-m", "eyes_of_gui", *app_args])
 
 

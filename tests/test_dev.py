@@ -43,6 +43,30 @@ def test_missing_qt_library_is_named_with_the_packages_to_install(dev, tmp_path)
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="the fake interpreter is a shell script")
+def test_a_display_qt_cannot_open_names_the_x11_packages(dev, tmp_path, monkeypatch):
+    monkeypatch.setenv("DISPLAY", ":99")
+    python = _fake_python(
+        tmp_path, "qt.qpa.plugin: From 6.5.0, xcb-cursor0 or libxcb-cursor0 is needed to load "
+        "the Qt xcb platform plugin.", 134)
+    with pytest.raises(SystemExit) as stop:
+        dev.check_qt(python, "xcb")
+    message = str(stop.value.code)
+    assert "cannot open a window on the display :99" in message
+    assert f"sudo apt-get install {dev.QT_DISPLAY_PACKAGES}" in message
+    assert "QT_QPA_PLATFORM=offscreen" in message
+
+
+def test_the_app_is_checked_on_the_platform_it_will_use(dev, monkeypatch):
+    monkeypatch.delenv("QT_QPA_PLATFORM", raising=False)
+    monkeypatch.setenv("DISPLAY", ":0")
+    assert dev.window_platform() == ("xcb" if sys.platform.startswith("linux") else "offscreen")
+    monkeypatch.delenv("DISPLAY")
+    assert dev.window_platform() == "offscreen"
+    monkeypatch.setenv("QT_QPA_PLATFORM", "wayland")
+    assert dev.window_platform() == "wayland"
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="the fake interpreter is a shell script")
 def test_working_qt_passes_the_check(dev, tmp_path):
     dev.check_qt(_fake_python(tmp_path, "", 0))
 
