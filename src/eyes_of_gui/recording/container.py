@@ -4,6 +4,8 @@ A recording is the byte stream exchanged with the device, kept exactly as it cro
 with a receive (or send) time per chunk. This module knows only that container: it writes
 records append-only and flushed one by one, and reads them back lazily, resynchronising past
 damaged bytes and noticing a file that was cut off. It knows nothing of the protocol inside.
+Writer and reader stay in one module (a little over 450 lines): they are the two halves of one
+file format and share every constant and encoder here.
 
 Threads: a ``RecordingWriter`` is shared by the link's reader thread (received chunks) and
 whichever thread writes commands; its lock keeps records whole and their times in file order.
