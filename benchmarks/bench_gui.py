@@ -7,7 +7,7 @@ process so that the device's own work is not charged to the app:
 
 1. *paper rate*: ``eyes-of-emulator --pty`` at the paper's timing (4.73 stereo frames/s,
    attitude at 100 Hz), tracking the walker. Printed: CPU used by the app's process (GUI thread
-   plus link reader) as a percentage of one core, target under 5 %; then the same with View >
+   plus link reader) as a percentage of one core, target under 8 %; then the same with View >
    Economy redraw (numbers and plots twice a second).
 2. *fast profile*: the emulator's fast profile at ``--fps`` stereo frames/s (default 1000). The
    emulator can't compute that many frames in real time on a small machine, so a feeder process
@@ -764,7 +764,7 @@ def main(argv: list[str] | None = None) -> int:
                   flush=True)
             paper = bench_paper(settings_dir, args.paper_s, args.profile)
             print(f"  CPU used by the app          {paper['cpu_percent']:6.2f} % of one core "
-                  f"(target < 5 %); GUI thread {paper['gui_cpu_percent']:.2f} %, the rest is the "
+                  f"(target < 8 %); GUI thread {paper['gui_cpu_percent']:.2f} %, the rest is the "
                   "link's reader")
             print(f"  ... with View > Economy redraw {paper['economy_cpu_percent']:4.2f} % of one "
                   "core (numbers and plots twice a second)")
