@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QEvent, QObject, QPoint, QPointF, Qt
+from PySide6.QtCore import QPointF, Qt
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import QGroupBox, QWidget
 
 from eyes_of_gui.app.plots.live_plots import LivePlots
 from eyes_of_gui.app.plots.series import RangeKeeper, decimate
-from eyes_of_gui.app.theme import ThemeManager
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_view import FrameView
 from eyes_of_gui.app.views.pid_panel import PidPanel
@@ -195,71 +193,6 @@ def test_readout_marks_invalid_sides(qtbot):
     assert panel.text("leftDxLabel").strip() == "+1.000"
     for name in ("rightDxLabel", "rightDyLabel", "fusedDxLabel", "rotationLabel"):
         assert panel.text(name) == "invalid"
-
-
-def _pixel_beside(panel: ReadoutPanel, name: str):
-    """(colour inside field ``name`` at its right edge, colour of its box just right of it)."""
-    label = panel.labels[name]
-    image = panel.grab().toImage()
-    inside = label.mapTo(panel, label.rect().topRight()) + QPoint(-1, 1)
-    outside = inside + QPoint(8, 0)
-    return image.pixelColor(inside).getRgb(), image.pixelColor(outside).getRgb()
-
-
-@pytest.fixture
-def themes(qapp):
-    manager = ThemeManager(qapp)
-    before = manager.name
-    yield manager
-    manager.apply(before)
-
-
-@pytest.mark.parametrize("theme", ["light", "dark"])
-def test_readout_fields_are_opaque_in_the_colour_of_their_box(qtbot, themes, theme):
-    panel = ReadoutPanel()
-    qtbot.addWidget(panel)
-    panel.resize(420, 700)
-    panel.show()
-    qtbot.waitExposed(panel)
-    themes.apply(theme)
-    for name in ("pitchLabel", "modeLabel", "correctionLabel"):
-        assert panel.labels[name].autoFillBackground()
-        inside, outside = _pixel_beside(panel, name)
-        assert inside == outside, name
-
-
-def test_a_new_readout_value_repaints_its_field_not_its_box(qtbot):
-    panel = ReadoutPanel()
-    qtbot.addWidget(panel)
-    panel.resize(420, 700)
-    label = panel.labels["pitchLabel"]
-    box = label.parentWidget()
-    assert isinstance(box, QGroupBox)
-    painted = PaintCounter(label, box)
-    panel.show()
-    qtbot.waitUntil(lambda: painted.counts[box] > 0 and painted.counts[label] > 0)
-    painted.reset()
-    panel.show_attitude(Attitude(0, 1, 0, 0, 0, 1234, -50, 9000, (0, 0, 0), (0, 0, 0)))
-    qtbot.waitUntil(lambda: painted.counts[label] > 0)
-    assert painted.counts[box] == 0
-
-
-class PaintCounter(QObject):
-    """Counts the paint events each of ``widgets`` receives."""
-
-    def __init__(self, *widgets: QWidget) -> None:
-        super().__init__()
-        self.counts = dict.fromkeys(widgets, 0)
-        for widget in widgets:
-            widget.installEventFilter(self)
-
-    def reset(self) -> None:
-        self.counts = dict.fromkeys(self.counts, 0)
-
-    def eventFilter(self, watched: QObject, event: QEvent) -> bool:
-        if event.type() == QEvent.Type.Paint and watched in self.counts:
-            self.counts[watched] += 1
-        return False
 
 
 # ----------------------------------------------------------------------------- controls

@@ -8,8 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from PySide6.QtCore import QEvent
-from PySide6.QtGui import QColor, QFontDatabase, QImage, QPalette
+from PySide6.QtGui import QFontDatabase
 from PySide6.QtWidgets import QFormLayout, QGridLayout, QGroupBox, QLabel, QVBoxLayout, QWidget
 
 from eyes_of_gui.protocol.messages import (
@@ -38,20 +37,6 @@ def describe_flags(flags: int, names: type[StatusFlags] | type[ErrorBits]) -> st
     """``"RUNNING FLOW_ON"`` for the bits set, or ``"none"``."""
     parts = [bit.name for bit in names if flags & bit and bit.name]
     return " ".join(parts) if parts else "none"
-
-
-def group_box_interior() -> QColor:
-    """The colour the application's style paints inside a group box.
-
-    Qt's Fusion style shades it (a semi-transparent border pixmap over the window colour), and
-    other styles may too: read it off a rendered box rather than guess it.
-    """
-    box = QGroupBox("x")
-    box.resize(64, 64)
-    image = QImage(64, 64, QImage.Format.Format_ARGB32_Premultiplied)
-    image.fill(box.palette().color(QPalette.ColorRole.Window))
-    box.render(image)
-    return image.pixelColor(32, 44)
 
 
 @dataclass(frozen=True)
@@ -135,23 +120,6 @@ class ReadoutPanel(QWidget):
         for box in (flow_box, corr_box, att_box, dev_box):
             layout.addWidget(box)
         layout.addStretch(1)
-        self._fill_fields()
-
-    def changeEvent(self, event: QEvent) -> None:  # noqa: N802 (Qt override)
-        super().changeEvent(event)
-        if event.type() in (QEvent.Type.PaletteChange, QEvent.Type.StyleChange):
-            self._fill_fields()
-
-    def _fill_fields(self) -> None:
-        """Value fields are opaque, filled with the colour of the box around them: a new value
-        then repaints the field alone, not its group box, whose frame the style redraws each
-        time."""
-        interior = group_box_interior()
-        for label in self.labels.values():
-            palette = label.palette()
-            palette.setColor(QPalette.ColorRole.Window, interior)
-            label.setPalette(palette)
-            label.setAutoFillBackground(True)
 
     def _field(self, name: str, widest: str, tooltip: str, lines: int = 1) -> QLabel:
         label = QLabel(NO_VALUE, objectName=name, font=self._mono, toolTip=tooltip)
