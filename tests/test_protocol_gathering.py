@@ -77,3 +77,19 @@ def test_no_steady_stream_no_expectation():
     policy.reset()
     assert policy.next_frame_s() is None
     assert policy.wait_s(100.0, 60, **ROUTINE) == QUIET_GATHER_S
+
+
+def test_a_policy_may_be_given_its_own_waits():
+    policy = GatherPolicy(gather_s=0.002, quiet_gather_s=0.020)
+    assert policy.wait_s(0.0, 60, **ROUTINE) == 0.020
+    assert policy.wait_s(0.0, 60, routine_only=False, partial=False,
+                         awaiting_answer=False) == 0.002
+    assert GatherPolicy(gather_s=0.0, quiet_gather_s=0.0).wait_s(0.0, 60, **ROUTINE) == 0.0
+
+
+def test_a_policy_that_does_not_foresee_frames_waits_the_whole_quiet_wait_before_one():
+    policy = GatherPolicy(foresee_frames=False)
+    last_s = _steady(policy)
+    assert policy.wait_s(last_s + PERIOD_S - FRAME_LEAD_S - 0.015, 60, **ROUTINE) \
+        == QUIET_GATHER_S
+    assert policy.wait_s(last_s + PERIOD_S - 0.005, 60, **ROUTINE) == QUIET_GATHER_S

@@ -45,9 +45,21 @@ ROUTINE_MESSAGES: tuple[type[Message], ...] = (Attitude, Status)
 
 
 class GatherPolicy:
-    """The reader's wait after each read; told when each stereo frame arrives."""
+    """The reader's wait after each read; told when each stereo frame arrives.
 
-    def __init__(self) -> None:
+    Used by the Link's reader thread only. The defaults are the module's constants; a benchmark
+    or a test may give other waits, or ``foresee_frames=False`` for a reader that ignores when
+    the next frame is due (the quiet wait then runs its full length before a frame as well).
+    """
+
+    def __init__(self, *, gather_s: float = GATHER_S, quiet_gather_s: float = QUIET_GATHER_S,
+                 foresee_frames: bool = True) -> None:
+        self.gather_s = gather_s
+        """The short wait (``GATHER_S`` by default)."""
+        self.quiet_gather_s = quiet_gather_s
+        """The wait after routine telemetry (``QUIET_GATHER_S`` by default)."""
+        self.foresee_frames = foresee_frames
+        """Whether the quiet wait ends ``FRAME_LEAD_S`` before the next frame is expected."""
         self._intervals: deque[float] = deque(maxlen=FRAME_HISTORY)
         self._last_frame_s: float | None = None
 
@@ -89,12 +101,12 @@ class GatherPolicy:
         if read_bytes >= GATHER_BELOW_BYTES:
             return 0.0
         if not routine_only or partial or awaiting_answer:
-            return GATHER_S
-        due_s = self.next_frame_s()
+            return self.gather_s
+        due_s = self.next_frame_s() if self.foresee_frames else None
         if due_s is None or now_s > due_s + (self.frame_interval_s() or 0.0):
             # No stream, or the frame is a whole interval overdue: it isn't coming soon.
-            return QUIET_GATHER_S
+            return self.quiet_gather_s
         lead_s = due_s - FRAME_LEAD_S - now_s
-        if lead_s >= QUIET_GATHER_S:
-            return QUIET_GATHER_S
-        return max(lead_s, GATHER_S)
+        if lead_s >= self.quiet_gather_s:
+            return self.quiet_gather_s
+        return max(lead_s, self.gather_s)

@@ -97,10 +97,13 @@ class Link:
         retry: RetryPolicy | None = None,
         read_timeout_s: float = DEFAULT_TIMEOUT_S,
         wrap_transport: Callable[[serial.SerialBase], serial.SerialBase] | None = None,
+        gathering: GatherPolicy | None = None,
     ) -> None:
         """``wrap_transport`` is applied to each transport opened from the URL (at ``open`` and
         ``reopen``), so a tap such as a recorder stays in place across a reconnect while the
-        Link still knows the port's USB identity."""
+        Link still knows the port's USB identity. ``gathering`` is how long the reader lets
+        small reads gather (``GatherPolicy()``, the module's constants, by default); the reader
+        thread is its only user once the Link is open."""
         if isinstance(url_or_transport, str):
             self._url: str | None = url_or_transport
             self._transport: serial.SerialBase | None = None
@@ -118,7 +121,7 @@ class Link:
         self._commands = CommandTable(retry or RetryPolicy())
         self._read_timeout_s = read_timeout_s
         self._decoder = framing.StreamDecoder()
-        self._gathering = GatherPolicy()
+        self._gathering = gathering or GatherPolicy()
         self._write_lock = threading.Lock()
         self._last_message: Message | None = None
         self._stop = threading.Event()
