@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import pytest
 from PySide6.QtCore import QTimer
 
@@ -196,25 +194,3 @@ def test_numbers_and_plots_follow_slow_frames_and_go_back_to_10_hz_without_them(
         tick_at(last + k * 0.1)
     assert writes and writes[0] - 100.0 >= last + FOLLOW_FRAMES_SLACK * period - 0.1
     assert len(writes) >= 4, "back to the 10 Hz cadence"
-
-
-def test_economy_redraw_writes_numbers_twice_a_second(display, clock, monkeypatch):
-    """View > Economy redraw: the readout and plots at 2 Hz, whatever the frames do."""
-    writes = _readout_writes(display, clock, monkeypatch)
-    display.set_economy(True)
-    redraws_before = display.plots.refresh_count
-    assert display.economy
-    for k in range(30):  # 3 s: attitude every 0.1 s, a frame every 0.2 s
-        clock.now_s = 100.0 + k * 0.1
-        display.store.put(Attitude(k * 100_000, 1, 0, 0, 0, k, 0, 0, (0, 0, 0), (0, 0, 0)))
-        if k % 2 == 0:
-            display.store.put(stereo_frame(k + 1))
-            display.store.put(_flow(k + 1))
-        display.tick()
-    assert 5 <= len(writes) <= 7, writes
-    gaps = [b - a for a, b in itertools.pairwise(writes)]
-    assert min(gaps) >= 0.5 - 1e-9
-    assert 1 <= display.plots.refresh_count - redraws_before <= 7
-    assert display.metrics.frames_shown == 15, "frames still come as they arrive"
-    display.set_economy(False)
-    assert not display.economy

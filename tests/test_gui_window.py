@@ -138,7 +138,6 @@ def test_settings_remember_layout_and_view(qtbot, settings):
     first.menu_actions["correctionOverlayAction"].setChecked(False)
     first.set_arrow_gain(16.0)
     first.plots.window_spin.setValue(42)
-    first.menu_actions["economyRedrawAction"].trigger()
     first.close()
     second = MainWindow(WindowOptions(), settings=settings)
     qtbot.addWidget(second)
@@ -146,7 +145,6 @@ def test_settings_remember_layout_and_view(qtbot, settings):
     assert not second.menu_actions["correctionOverlayAction"].isChecked()
     assert second.left_view.arrow_gain == 16.0
     assert second.plots.window_s == 42
-    assert second.menu_actions["economyRedrawAction"].isChecked() and second.display.economy
     second.close()
     assert settings_file_problem(Path(settings.fileName())) is None, "recognised as ours"
     assert settings.value(MARKER_KEY) is not None

@@ -86,7 +86,9 @@ class LivePlots(QWidget):
         self._attitude_dirty = False
         self._last_refresh_s = 0.0
         self._last_attitude_s = 0.0
-        self.set_max_rate(max_rate_hz)
+        # 10 % slack: a caller ticking at exactly the rate must not skip every other tick.
+        self._min_interval_s = 0.9 / max_rate_hz
+        self._attitude_rate_hz = min(ATTITUDE_RATE_HZ, max_rate_hz)
         self.refresh_count = 0
 
         self.pause_button = QPushButton(
@@ -271,12 +273,6 @@ class LivePlots(QWidget):
             self.attitude.clear()
         self.attitude.extend(rows)
         self._attitude_dirty = True
-
-    def set_max_rate(self, max_rate_hz: float) -> None:
-        """Redraw at most this often (the attitude plot at most ``ATTITUDE_RATE_HZ``)."""
-        # 10 % slack: a caller ticking at exactly the rate must not skip every other tick.
-        self._min_interval_s = 0.9 / max_rate_hz
-        self._attitude_rate_hz = min(ATTITUDE_RATE_HZ, max_rate_hz)
 
     def refresh(self, now_s: float | None = None, force: bool = False) -> bool:
         """Redraw the plots with new samples, if due; returns whether anything was drawn.

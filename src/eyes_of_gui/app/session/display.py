@@ -37,8 +37,6 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_DISPLAY_RATE_HZ = 60.0
 """Most ticks per second; also the fastest rate frames are drawn."""
-ECONOMY_READOUT_PERIOD_S = 0.5
-"""View > Economy redraw: numbers and plots twice a second (frames and arrows as they come)."""
 READOUT_PERIOD_S = 0.1
 """Numbers and plots are redrawn 10 times a second (frames and arrows as they come): faster
 numbers are unreadable, and every repaint of the window costs the same whatever changed."""
@@ -118,7 +116,6 @@ class DisplayController(QObject):
         self._last_tick_s = 0.0
         self._last_frame_s: float | None = None
         self._frame_interval_s: float | None = None
-        self._readout_period_s = READOUT_PERIOD_S
         self._running = False
         self.timer = QTimer(self)
         self.timer.setObjectName("displayTimer")
@@ -141,30 +138,21 @@ class DisplayController(QObject):
     def running(self) -> bool:
         return self._running
 
-    @property
-    def economy(self) -> bool:
-        return self._readout_period_s == ECONOMY_READOUT_PERIOD_S
-
-    def set_economy(self, on: bool) -> None:
-        """Numbers and plots twice a second (True) or ten times (False)."""
-        self._readout_period_s = ECONOMY_READOUT_PERIOD_S if on else READOUT_PERIOD_S
-        self.plots.set_max_rate(1.0 / self._readout_period_s)
-
     def _on_timer(self) -> None:
         self.tick()
         if self._running:
             # Following slow frames, the next tick comes with the next frame (its wake-up);
             # this one only catches a frame that is late.
             deadline_s = self._follow_deadline_s()
-            wait_s = self._readout_period_s
+            wait_s = READOUT_PERIOD_S
             if deadline_s is not None:
-                wait_s = max(deadline_s - self._clock_s(), self._readout_period_s)
+                wait_s = max(deadline_s - self._clock_s(), READOUT_PERIOD_S)
             self.timer.start(round(wait_s * 1000))
 
     def _follow_deadline_s(self) -> float | None:
         """Until when numbers and plots wait for the next frame (None: not following)."""
         interval = self._frame_interval_s
-        if (interval is None or interval <= self._readout_period_s
+        if (interval is None or interval <= READOUT_PERIOD_S
                 or self._last_frame_s is None):
             return None
         return self._last_frame_s + FOLLOW_FRAMES_SLACK * interval
@@ -234,10 +222,10 @@ class DisplayController(QObject):
         else:
             slow_due = now_s >= self._readout_due_s and (
                 drained.frame is None
-                or now_s >= self._readout_due_s + self._readout_period_s / 2
+                or now_s >= self._readout_due_s + READOUT_PERIOD_S / 2
             )
         if force or slow_due:
-            self._readout_due_s = now_s + self._readout_period_s
+            self._readout_due_s = now_s + READOUT_PERIOD_S
             self._write_readout()
             self.plots.refresh(now_s, force=force)
         if force or now_s >= self._figures_due_s:

@@ -121,10 +121,6 @@ ACTIONS: tuple[Entry, ...] = (
     DockToggles(VIEW),
     Action("pausePlotsAction", "&Pause plots", VIEW, "plots.set_paused", shortcut="Ctrl+P",
            checkable=True),
-    Action("economyRedrawAction", "&Economy redraw", VIEW, "set_economy_redraw",
-           tip="Redraw numbers and plots twice a second instead of ten times: about a fifth "
-               "less CPU; frames and arrows still change as they come",
-           checkable=True),
     Separator(VIEW),
     *(Action(f"{name}ThemeAction", name.capitalize(), f"{VIEW}/&Theme", "set_theme", (name,),
              group="theme")

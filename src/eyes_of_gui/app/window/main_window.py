@@ -216,11 +216,6 @@ class MainWindow(QMainWindow):
         for view in (self.left_view, self.right_view):
             view.set_false_colour(enabled)
 
-    def set_economy_redraw(self, on: bool) -> None:
-        """View > Economy redraw: numbers and plots twice a second instead of ten times."""
-        self.display.set_economy(on)
-        self._check("economyRedrawAction", on)
-
     def set_arrow_gain(self, gain: float) -> None:
         for view in (self.left_view, self.right_view):
             view.set_arrow_gain(gain)

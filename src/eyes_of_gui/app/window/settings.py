@@ -84,7 +84,6 @@ SETTINGS: tuple[Setting, ...] = (
     *(_checked(f"view/overlay_{key}", f"{key}OverlayAction", True)
       for key in ("flow", "correction", "scale")),
     _checked("view/false_colour", "falseColourAction", False),
-    _checked("view/economy_redraw", "economyRedrawAction", False),
     Setting("view/arrow_gain", float, DEFAULT_ARROW_GAIN, lambda w, g: w.set_arrow_gain(g),
             lambda w: w.left_view.arrow_gain, valid=lambda g: g > 0),
     Setting("plots/window_s", float, DEFAULT_WINDOW_S, lambda w, s: w.plots.window_spin.setValue(s),
