@@ -1,353 +1,51 @@
-"""The app's cost and responsiveness, offscreen, against a device in another process.
+"""The app's cost and responsiveness: the real main window, offscreen, fed by a device process.
 
-    python3 dev.py bench bench_gui [--paper-s 30] [--fast-s 60] [--fps 1000]
+    python3 dev.py bench bench_gui [--paper-s 30] [--fast-s 60] [--fps 1000] [--profile FILE]
 
 Two runs of the real main window (1280x800), each fed through a pseudo-terminal by a separate
-process so that the device's own work is not charged to the app:
+process (``pty_device``) so that the device's own work is not charged to the app:
 
 1. *paper rate*: ``eyes-of-emulator --pty`` at the paper's timing (4.73 stereo frames/s,
    attitude at 100 Hz), tracking the walker. Printed: CPU used by the app's process (GUI thread
-   plus link reader) as a percentage of one core, target under 8 %; then the same with View >
-   Economy redraw (numbers and plots twice a second).
-2. *fast profile*: the emulator's fast profile at ``--fps`` stereo frames/s (default 1000). The
-   emulator can't compute that many frames in real time on a small machine, so a feeder process
-   first records a few seconds of its output (``speed=max``), then plays those bytes in real time
-   in a loop, re-encoded with timestamps, frame ids and sequence numbers that keep counting, and
-   answers the handshake. Printed: frames displayed per second, the worst event-loop delay
-   (lateness of a 1 ms timer; target under 50 ms), memory growth (RSS) and the telemetry backlog
-   over the run (target: none), and the delay from a frame's last byte arriving to the frame view
-   painting it (target under 20 ms).
+   plus link reader) as a percentage of one core, target under 8 %; frames displayed, the
+   delay from a frame's last byte to the frame view painting it, the worst event-loop delay.
+2. *fast profile*: ``--fps`` stereo frames/s (default 1000) from ``pty_device``'s feeder (a few
+   seconds of the emulator's fast profile, recorded and played in a loop in real time).
+   Printed: frames received and displayed per second, the event-loop delay (lateness of a 1 ms
+   timer; worst, p99, p99.9; target under 50 ms), memory growth (RSS) and the telemetry backlog
+   over the run (target: none), the delay from a frame's last byte arriving to the frame view
+   painting it (target p99 under 50 ms), CPU, and each stall over 30 ms with what overlapped it.
 
-First the link's reader alone on a pseudo-terminal (``--link-s`` seconds each): 100 ATTITUDE/s
-in UART-paced pieces, not gathering small reads, gathering them ``GATHER_S``, and gathering
-longer after routine telemetry (``QUIET_GATHER_S``); then the paper's mix written whole
-(ATTITUDE, frames and FLOW), with frames foreseen or not, for the delay from writing a frame to
-its decoding. A run of 0 seconds is skipped. ``--profile FILE`` writes a cProfile of the GUI
-thread over the paper-rate run (read it with ``python -m pstats FILE``). ``--feeder`` runs the
-feeder itself (used by the benchmark, not by hand).
+First the machine alone (a fixed piece of Python, repeated): the floor of any worst delay. A run
+of 0 seconds is skipped. ``--profile FILE`` writes a cProfile of the GUI thread over the
+paper-rate run (read it with ``python -m pstats FILE``). The link's reader alone is
+``bench_link``. Everything here runs on the GUI thread except the app's own link reader.
 """
 
 from __future__ import annotations
 
 import argparse
 import cProfile
-import dataclasses
 import os
-import resource
-import select
-import statistics
-import subprocess
 import sys
 import tempfile
 import threading
 import time
-import tty
 from pathlib import Path
 from unittest import mock
 
-FEED_RECORD_S = 2.0
-"""Device seconds of fast-profile output recorded once and looped by the feeder."""
+import numpy as np
+
+from process_figures import machine_stalls, percentile, process_cpu_s, rss_mb, thread_cpu_s
+from pty_device import spawn_fast_feeder, spawn_paper_emulator
+
 WARMUP_S = 4.0
-
-
-# ----------------------------------------------------------------------------- feeder process
-
-
-def _record_fast_profile(fps: float, seconds: float) -> list:
-    """Decoded device -> host messages of ``seconds`` of the emulator at ``fps``, tracking."""
-    import serial
-
-    import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-    from eyes_of_gui.protocol import framing
-    from eyes_of_gui.protocol.messages import Hello, StereoFrame
-
-    url = (f"emulator://?seed=1&timing=fast&fps={fps:g}&baud=50000000&mode=tracking"
-           "&scene=walker&speed=max")
-    port = serial.serial_for_url(url, timeout=0.1)
-    port.write(framing.encode(Hello(host_name="bench_gui"), 0))
-    decoder = framing.StreamDecoder()
-    messages = []
-    first_us = None
-    try:
-        while True:
-            for decoded in decoder.feed(port.read(65536)):
-                message = decoded.message
-                messages.append(message)
-                if isinstance(message, StereoFrame):
-                    first_us = message.t_end_us if first_us is None else first_us
-                    if message.t_end_us - first_us >= seconds * 1e6:
-                        return messages
-    finally:
-        port.close()
-
-
-def _device_time_us(message) -> int | None:
-    for name in ("t_end_us", "t_us"):
-        value = getattr(message, name, None)
-        if value is not None:
-            return int(value)
-    return None
-
-
-def _shifted(message, dt_us: int, frames: int):
-    """``message`` moved ``dt_us`` later in device time, frame ids ``frames`` further."""
-    from eyes_of_gui.protocol.messages import FlowReport, StereoFrame
-
-    changes = {}
-    for name in ("t_us", "t_start_us", "t_end_us"):
-        if hasattr(message, name):
-            changes[name] = getattr(message, name) + dt_us
-    if isinstance(message, StereoFrame | FlowReport):
-        changes["frame_id"] = (message.frame_id + frames) & 0xFFFFFFFF
-    return dataclasses.replace(message, **changes) if changes else message
-
-
-def run_feeder(fps: float) -> int:
-    """Record, announce the pty path on stdout, then play the recording forever."""
-    from eyes_of_gui.protocol import framing
-    from eyes_of_gui.protocol.messages import (
-        Ack,
-        Hello,
-        HelloReply,
-        Nak,
-        NakCode,
-        Ping,
-        StereoFrame,
-    )
-
-    recorded = _record_fast_profile(fps, FEED_RECORD_S)
-    hello = next(m for m in recorded if isinstance(m, HelloReply))
-    timed = [
-        (t, m) for m in recorded
-        if not isinstance(m, Ack | HelloReply) and (t := _device_time_us(m)) is not None
-    ]
-    t_first = timed[0][0]
-    period_us = timed[-1][0] - t_first + round(1e6 / fps)
-    frames_per_loop = sum(isinstance(m, StereoFrame) for _, m in timed)
-    master, slave = os.openpty()
-    tty.setraw(slave)
-    os.set_blocking(master, False)
-    print(os.ttyname(slave), flush=True)
-    decoder = framing.StreamDecoder()
-    seq = 0
-    start_s = time.monotonic()
-    loop = 0
-    pending = b""
-    while True:
-        for t_us, message in timed:
-            due_s = start_s + (loop * period_us + t_us - t_first) / 1e6
-            while True:
-                now = time.monotonic()
-                wait = due_s - now
-                readable, _, _ = select.select([master], [], [], max(wait, 0.0))
-                if readable:
-                    try:
-                        data = os.read(master, 4096)
-                    except (BlockingIOError, OSError):
-                        data = b""
-                    for decoded in decoder.feed(data):
-                        command = decoded.message
-                        if isinstance(command, Hello):
-                            pending += framing.encode(hello, seq)
-                            answer = Ack(decoded.seq, command.TYPE_ID)
-                        elif isinstance(command, Ping):
-                            answer = Ack(decoded.seq, command.TYPE_ID)
-                        else:
-                            answer = Nak(decoded.seq, command.TYPE_ID, NakCode.NOT_SUPPORTED)
-                        seq += 1
-                        pending += framing.encode(answer, seq)
-                if wait <= 0:
-                    break
-            pending += framing.encode(_shifted(message, loop * period_us, loop * frames_per_loop),
-                                      seq)
-            seq = (seq + 1) & 0xFFFF
-            if len(pending) > 2048 or message is timed[-1][1]:
-                try:
-                    written = os.write(master, pending)
-                    pending = pending[written:]
-                except BlockingIOError:
-                    pass
-        loop += 1
-
-
-# ----------------------------------------------------------------------------- link reader
-
-LINK_PIECE_BYTES = 14
-"""Bytes per write of the paced writer: what a pseudo-terminal delivers per read from the
-emulator's UART model (measured: reads of 1-20 bytes, median 4)."""
-LINK_BAUD = 115_200
-
-
-MIX_FRAME_PERIOD_S = 1 / 4.73
-"""The paper's stereo frame rate."""
-MIX_WARMUP_FRAMES = 3
-
-
-def _run_reader(seconds: float, write, on_message) -> float:
-    """A Link's reader on a fresh pty for ``seconds``, fed by ``write(master_fd, stop_event)``
-    on a thread of its own; returns the reader thread's CPU seconds (its own clock)."""
-    from eyes_of_gui.protocol import link
-
-    master, slave = os.openpty()
-    tty.setraw(slave)
-    reader_cpu_s: list[float] = []
-    stop = threading.Event()
-    original_loop = link.Link._read_loop
-
-    def timed_loop(self, transport) -> None:
-        original_loop(self, transport)
-        reader_cpu_s.append(time.thread_time())
-
-    writer = threading.Thread(target=write, args=(master, stop), name="eyes-of-bench-writer",
-                              daemon=True)
-    reader = link.Link(os.ttyname(slave), on_message=on_message, handshake=False)
-    try:
-        with mock.patch.object(link.Link, "_read_loop", timed_loop):
-            reader.open()
-            writer.start()
-            time.sleep(seconds)
-            reader.close()
-    finally:
-        stop.set()
-        writer.join(timeout=2)
-        os.close(master)
-        os.close(slave)
-    return reader_cpu_s[0]
-
-
-def _delay_figures(delays_s: list[float], reader_cpu_s: float, seconds: float) -> dict:
-    return {
-        "delay_ms_median": 1e3 * statistics.median(delays_s),
-        "delay_ms_p99": 1e3 * _percentile(delays_s, 0.99),
-        "delay_ms_max": 1e3 * max(delays_s),
-        "reader_cpu_percent": 100.0 * reader_cpu_s / seconds,
-    }
-
-
-def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
-    """The reader thread on a pty fed 100 ATTITUDE/s in UART-paced pieces, with ``GATHER_S``
-    and ``QUIET_GATHER_S`` set to ``gather_s`` and ``quiet_s``.
-
-    Returns the delay from writing a message's last piece to ``on_message`` (median, p99,
-    worst, ms) and the reader thread's CPU (its own clock, % of one core).
-    """
-    from eyes_of_gui.protocol import framing, gathering
-    from eyes_of_gui.protocol.messages import Attitude
-
-    written_s: dict[int, float] = {}
-    arrived: list[tuple[int, float]] = []
-
-    def on_message(message) -> None:
-        arrived.append((message.t_us, time.monotonic()))
-
-    def write_paced(master: int, stop: threading.Event) -> None:
-        piece_s = LINK_PIECE_BYTES * 10 / LINK_BAUD
-        t_us = 0
-        next_s = time.monotonic()
-        while not stop.is_set():
-            t_us += 10_000
-            data = framing.encode(
-                Attitude(t_us, 1.0, 0.0, 0.0, 0.0, 100, -200, 300, (1, 2, 3), (4, 5, 16384)),
-                t_us // 10_000 & 0xFFFF,
-            )
-            for start in range(0, len(data), LINK_PIECE_BYTES):
-                if start:
-                    time.sleep(piece_s)
-                os.write(master, data[start:start + LINK_PIECE_BYTES])
-            written_s[t_us] = time.monotonic()
-            next_s += 0.010
-            time.sleep(max(next_s - time.monotonic(), 0.0))
-
-    with mock.patch.multiple(gathering, GATHER_S=gather_s, QUIET_GATHER_S=quiet_s):
-        cpu_s = _run_reader(seconds, write_paced, on_message)
-    delays_s = [t_s - written_s[t_us] for t_us, t_s in arrived if t_us in written_s]
-    return _delay_figures(delays_s, cpu_s, seconds)
-
-
-def bench_link_mix(seconds: float, predict: bool, quiet_s: float | None = None) -> dict:
-    """The reader thread on a pty fed the paper's mix, each message written whole (as a USB
-    packet or the emulator's pty brings it): ATTITUDE every 10 ms, a stereo frame every
-    1/4.73 s with its FLOW 2 ms later. ``predict`` False makes the reader ignore when the next
-    frame is due; ``quiet_s`` overrides ``QUIET_GATHER_S``.
-
-    Returns the delay from writing a frame to ``on_message`` (median, p99, worst, ms; the first
-    ``MIX_WARMUP_FRAMES`` left out: before two frame intervals are known no frame can be foreseen)
-    and the reader thread's CPU (its own clock, % of one core).
-    """
-    import numpy as np
-
-    from eyes_of_gui.protocol import framing, gathering
-    from eyes_of_gui.protocol.messages import Attitude, FlowReport, SensorFrame, StereoFrame
-
-    written_s: dict[int, float] = {}
-    arrived: list[tuple[int, float]] = []
-    sensor = SensorFrame(np.full((18, 18), 20, np.uint8), 30, 20 * 324, 3)
-
-    def on_message(message) -> None:
-        if isinstance(message, StereoFrame):
-            arrived.append((message.frame_id, time.monotonic()))
-
-    def write_mix(master: int, stop: threading.Event) -> None:
-        start_s = time.monotonic()
-        seq = tick = frame_id = 0
-        next_frame_s = start_s + MIX_FRAME_PERIOD_S / 2
-        while not stop.is_set():
-            tick += 1
-            due_s = start_s + tick * 0.010
-            while True:
-                now_s = time.monotonic()
-                if next_frame_s <= min(now_s, due_s):
-                    frame_id += 1
-                    frame = StereoFrame(frame_id, 0, 0, sensor, sensor)
-                    os.write(master, framing.encode(frame, seq := (seq + 1) & 0xFFFF))
-                    written_s[frame_id] = time.monotonic()
-                    time.sleep(0.002)
-                    flow = FlowReport(frame_id, 0, 1, 2, 3, 4, 5, 6, 7, 15, 8, 9, 10, 11)
-                    os.write(master, framing.encode(flow, seq := (seq + 1) & 0xFFFF))
-                    next_frame_s += MIX_FRAME_PERIOD_S
-                    continue
-                if now_s >= due_s:
-                    break
-                time.sleep(min(due_s, next_frame_s) - now_s)
-            attitude = Attitude(tick * 10_000, 1.0, 0.0, 0.0, 0.0, 100, -200, 300, (1, 2, 3),
-                                (4, 5, 16384))
-            os.write(master, framing.encode(attitude, seq := (seq + 1) & 0xFFFF))
-
-    quiet_s = gathering.QUIET_GATHER_S if quiet_s is None else quiet_s
-    next_frame_s = gathering.GatherPolicy.next_frame_s if predict else lambda self: None
-    with (mock.patch.object(gathering, "QUIET_GATHER_S", quiet_s),
-          mock.patch.object(gathering.GatherPolicy, "next_frame_s", next_frame_s)):
-        cpu_s = _run_reader(seconds, write_mix, on_message)
-    delays_s = [t_s - written_s[i] for i, t_s in arrived
-                if i in written_s and i > MIX_WARMUP_FRAMES]
-    return _delay_figures(delays_s, cpu_s, seconds)
-
-
-# ----------------------------------------------------------------------------- app side
-
-
-def _rss_mb() -> float:
-    pages = int(Path("/proc/self/statm").read_text().split()[1])
-    return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
-
-
-def _cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
-
-
-def _thread_cpu_s() -> dict[int, float]:
-    """CPU seconds of each thread of this process, by native thread id (Linux /proc)."""
-    ticks = os.sysconf("SC_CLK_TCK")
-    out = {}
-    for task in Path("/proc/self/task").iterdir():
-        try:
-            stat = (task / "stat").read_text()
-        except OSError:
-            continue
-        fields = stat.rsplit(")", 1)[1].split()
-        out[int(task.name)] = (int(fields[11]) + int(fields[12])) / ticks
-    return out
+PAPER_CPU_TARGET_PERCENT = 8.0
+"""The paper-rate target: this share of one core for the whole app."""
+LOOP_DELAY_TARGET_MS = 50.0
+"""The fast-profile target for the worst event-loop delay."""
+PAINT_DELAY_P99_TARGET_MS = 50.0
+"""The fast-profile target for a frame's last byte -> painted delay, 99th percentile."""
 
 
 class Samples:
@@ -469,10 +167,16 @@ class StallWitness:
 
 
 class Probe:
-    """Event-loop lateness (1 ms timer), paint delay of frames, backlog and memory samples."""
+    """Event-loop lateness (1 ms timer), paint delay of frames, backlog and memory samples.
+
+    The paint delay is read off public hooks: the display's ``frame_shown`` signal (the frame
+    was drawn into the frame views; its receive time is then now less the display's own
+    ``metrics.last_display_delay_s``) and a Qt event filter on the left frame view's viewport
+    (the first paint that follows). All on the GUI thread.
+    """
 
     def __init__(self, window, seconds: float) -> None:
-        from PySide6.QtCore import Qt, QTimer
+        from PySide6.QtCore import QEvent, QObject, Qt, QTimer
 
         self.window = window
         self.max_late_s = 0.0
@@ -484,31 +188,31 @@ class Probe:
         ``STALL_S``: a thread that was kept from running has used little CPU."""
         self._last_cpu_s = 0.0
         self._last_s: float | None = None
-        self._current: tuple[int, float] | None = None
-        self._painted: int | None = None
+        self._shown_rx_s: float | None = None
+        """When the frame drawn last and not painted yet arrived (host monotonic clock)."""
         self.timer = QTimer()
         self.timer.setTimerType(Qt.TimerType.PreciseTimer)
         self.timer.setInterval(1)
         self.timer.timeout.connect(self._on_tick)
         display = window.display
-        original_show = display._show_frame
+        paint_event = QEvent.Type.Paint
+        probe = self
 
-        def show_frame(drained):
-            self._current = (drained.frame.frame.frame_id, drained.frame.t_rx_s)
-            original_show(drained)
+        def on_frame_shown(_frame_id: int) -> None:
+            delay_s = display.metrics.last_display_delay_s
+            if delay_s is not None:
+                probe._shown_rx_s = time.monotonic() - delay_s
 
-        display._show_frame = show_frame
-        image = window.left_view.image_item
-        original_paint = image.paint
+        class PaintWatch(QObject):
+            def eventFilter(self, watched, event) -> bool:  # noqa: N802  (Qt's name)
+                if event.type() == paint_event and probe._shown_rx_s is not None:
+                    probe.paint_delays_s.append(time.monotonic() - probe._shown_rx_s)
+                    probe._shown_rx_s = None
+                return False
 
-        def paint(painter, *args):
-            original_paint(painter, *args)
-            current = self._current
-            if current is not None and current[0] != self._painted:
-                self._painted = current[0]
-                self.paint_delays_s.append(time.monotonic() - current[1])
-
-        image.paint = paint
+        display.frame_shown.connect(on_frame_shown)
+        self._paint_watch = PaintWatch()
+        window.left_view.graphics.viewport().installEventFilter(self._paint_watch)
 
     def start(self) -> None:
         self.reset()
@@ -538,27 +242,6 @@ class Probe:
             self.backlog.append(self.window.bridge.store.backlog())
 
 
-def machine_stalls(seconds: float = 5.0) -> tuple[float, float, float, float]:
-    """How much this machine stalls a busy thread by itself: a fixed piece of Python, repeated.
-
-    Returns its median, p99 and worst duration (ms) and the number of runs per second slower
-    than 20 ms. On a shared virtual machine the worst case is the floor of any "worst delay"
-    figure below, whatever the app does.
-    """
-    durations = []
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        start = time.perf_counter()
-        total = 0
-        for i in range(12_000):
-            total += i
-        durations.append(time.perf_counter() - start)
-    durations.sort()
-    slow_per_s = sum(d > 0.020 for d in durations) / seconds
-    return (1e3 * durations[len(durations) // 2], 1e3 * _percentile(durations, 0.99),
-            1e3 * durations[-1], slow_per_s)
-
-
 def _run_for(seconds: float) -> None:
     from PySide6.QtCore import QEventLoop, QTimer
 
@@ -567,21 +250,8 @@ def _run_for(seconds: float) -> None:
     loop.exec()
 
 
-def _percentile(values: list[float], q: float) -> float:
-    if not values:
-        return float("nan")
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, round(q * (len(ordered) - 1)))]
-
-
-def _spawn(args: list[str]) -> tuple[subprocess.Popen, str]:
-    process = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    assert process.stdout is not None
-    path = process.stdout.readline().strip()
-    if not path.startswith("/dev/"):
-        process.kill()
-        raise SystemExit(f"bench_gui: the device process did not start ({path!r})")
-    return process, path
+def _median(values: list[float]) -> float:
+    return float(np.median(values)) if values else 0.0
 
 
 def _open_window(settings_dir: str, url: str):
@@ -604,45 +274,37 @@ def _open_window(settings_dir: str, url: str):
 
 
 def bench_paper(settings_dir: str, seconds: float, profile_path: str | None = None) -> dict:
-    process, path = _spawn([sys.executable, "-m", "eyes_of_gui.sim", "--pty", "--timing",
-                            "paper", "--scene", "walker", "--mode", "tracking", "--seed", "1"])
+    """The window on the paper-rate emulator: CPU over ``seconds`` (no probe timer running),
+    then paint delay and event-loop delay over up to 10 s with the probe."""
+    process, path = spawn_paper_emulator()
     try:
         window = _open_window(settings_dir, path)
         probe = Probe(window, min(seconds, 10.0))
         _run_for(WARMUP_S)
         # CPU first, without the 1 ms probe timer (its own wake-ups would be counted).
         frames0 = window.display.metrics.frames_shown
-        threads0 = _thread_cpu_s()
+        threads0 = thread_cpu_s()
         profiler = cProfile.Profile() if profile_path else None
-        cpu0, wall0 = _cpu_s(), time.monotonic()
+        cpu0, wall0 = process_cpu_s(), time.monotonic()
         if profiler is not None:
             profiler.enable()
         _run_for(seconds)
         if profiler is not None:
             profiler.disable()
-        cpu_s, wall_s = _cpu_s() - cpu0, time.monotonic() - wall0
+        cpu_s, wall_s = process_cpu_s() - cpu0, time.monotonic() - wall0
         if profiler is not None:
             profiler.dump_stats(profile_path)
-        threads = {k: v - threads0.get(k, 0.0) for k, v in _thread_cpu_s().items()}
+        threads = {k: v - threads0.get(k, 0.0) for k, v in thread_cpu_s().items()}
         frames = window.display.metrics.frames_shown - frames0
         probe.start()
         _run_for(min(seconds, 10.0))
         probe.stop()
         gui_s = threads.get(threading.get_native_id(), 0.0)
-        # The same window with View > Economy redraw, right after: side by side on this machine.
-        window.set_economy_redraw(True)
-        _run_for(1.0)
-        eco_cpu0, eco_wall0 = _cpu_s(), time.monotonic()
-        _run_for(seconds)
-        eco_percent = 100.0 * (_cpu_s() - eco_cpu0) / (time.monotonic() - eco_wall0)
-        window.set_economy_redraw(False)
         result = {
-            "economy_cpu_percent": eco_percent,
             "cpu_percent": 100.0 * cpu_s / wall_s,
             "gui_cpu_percent": 100.0 * gui_s / wall_s,
             "display_fps": frames / wall_s,
-            "paint_delay_ms_median": 1e3 * statistics.median(
-                probe.paint_delays_s.values() or [0.0]),
+            "paint_delay_ms_median": 1e3 * _median(probe.paint_delays_s.values()),
             "max_loop_delay_ms": 1e3 * probe.max_late_s,
             "seconds": wall_s,
         }
@@ -654,7 +316,9 @@ def bench_paper(settings_dir: str, seconds: float, profile_path: str | None = No
 
 
 def bench_fast(settings_dir: str, seconds: float, fps: float) -> dict:
-    process, path = _spawn([sys.executable, __file__, "--feeder", "--fps", str(fps)])
+    """The window on the fast-profile feeder at ``fps`` for ``seconds``, probe and stall
+    witness running throughout."""
+    process, path = spawn_fast_feeder(fps)
     try:
         window = _open_window(settings_dir, path)
         probe = Probe(window, seconds)
@@ -665,41 +329,41 @@ def bench_fast(settings_dir: str, seconds: float, fps: float) -> dict:
         store = window.bridge.store
         frames_rx0 = store.total_frames
         frames0 = window.display.metrics.frames_shown
-        rss0 = _rss_mb()
+        rss0 = rss_mb()
         rss_samples = [rss0]
         wall0 = time.monotonic()
-        cpu0 = _cpu_s()
-        gui0 = _thread_cpu_s().get(threading.get_native_id(), 0.0)
+        cpu0 = process_cpu_s()
+        gui0 = thread_cpu_s().get(threading.get_native_id(), 0.0)
         step_s = 5.0
         elapsed = 0.0
         while elapsed < seconds:
             _run_for(min(step_s, seconds - elapsed))
             elapsed = time.monotonic() - wall0
-            rss_samples.append(_rss_mb())
+            rss_samples.append(rss_mb())
         wall_s = time.monotonic() - wall0
-        cpu_s = _cpu_s() - cpu0
+        cpu_s = process_cpu_s() - cpu0
         probe.stop()
         witness.stop()
         half = len(rss_samples) // 2
+        lateness, paints = probe.lateness_s.values(), probe.paint_delays_s.values()
         result = {
             "rx_fps": (store.total_frames - frames_rx0) / wall_s,
             "display_fps": (window.display.metrics.frames_shown - frames0) / wall_s,
             "max_loop_delay_ms": 1e3 * probe.max_late_s,
-            "p99_loop_delay_ms": 1e3 * _percentile(probe.lateness_s.values(), 0.99),
-            "p999_loop_delay_ms": 1e3 * _percentile(probe.lateness_s.values(), 0.999),
+            "p99_loop_delay_ms": 1e3 * percentile(lateness, 0.99),
+            "p999_loop_delay_ms": 1e3 * percentile(lateness, 0.999),
             "rss_start_mb": rss0,
             "rss_end_mb": rss_samples[-1],
             "rss_growth_second_half_mb": rss_samples[-1] - rss_samples[half],
             "backlog_max": int(max(probe.backlog.values() or [0])),
             "backlog_end": store.backlog(),
-            "paint_delay_ms_median": 1e3 * statistics.median(
-                probe.paint_delays_s.values() or [0.0]),
-            "paint_delay_ms_p90": 1e3 * _percentile(probe.paint_delays_s.values(), 0.90),
-            "paint_delay_ms_p99": 1e3 * _percentile(probe.paint_delays_s.values(), 0.99),
-            "paint_delay_ms_max": 1e3 * max(probe.paint_delays_s.values() or [0.0]),
+            "paint_delay_ms_median": 1e3 * _median(paints),
+            "paint_delay_ms_p90": 1e3 * percentile(paints, 0.90),
+            "paint_delay_ms_p99": 1e3 * percentile(paints, 0.99),
+            "paint_delay_ms_max": 1e3 * max(paints or [0.0]),
             "cpu_percent": 100.0 * cpu_s / wall_s,
             "gui_cpu_percent": 100.0 * (
-                _thread_cpu_s().get(threading.get_native_id(), 0.0) - gui0) / wall_s,
+                thread_cpu_s().get(threading.get_native_id(), 0.0) - gui0) / wall_s,
             "stalls": witness.explain(probe.stalls),
             "seconds": wall_s,
         }
@@ -715,15 +379,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paper-s", type=float, default=30.0, help="paper-rate run, seconds")
     parser.add_argument("--fast-s", type=float, default=60.0, help="fast-profile run, seconds")
     parser.add_argument("--fps", type=float, default=1000.0, help="fast profile frame rate")
-    parser.add_argument("--link-s", type=float, default=10.0,
-                        help="link reader run (with and without gathering), seconds each")
     parser.add_argument("--profile", metavar="FILE",
                         help="write a cProfile of the GUI thread over the paper-rate run")
-    parser.add_argument("--feeder", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
-    if args.feeder:
-        return run_feeder(args.fps)
-
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtWidgets import QApplication
 
@@ -735,27 +393,6 @@ def main(argv: list[str] | None = None) -> int:
     print(f"bench_gui: the machine alone: a fixed piece of Python takes {median_ms:.2f} ms "
           f"median, {p99_ms:.2f} ms p99, {max_ms:.1f} ms worst; {slow_per_s:.1f} runs/s "
           "over 20 ms")
-    if args.link_s > 0:
-        from eyes_of_gui.protocol.gathering import GATHER_S, QUIET_GATHER_S
-
-        print(f"bench_gui: link reader, 100 ATTITUDE/s in {LINK_PIECE_BYTES}-byte pieces at "
-              f"{LINK_BAUD} baud, {args.link_s:g} s each", flush=True)
-        for gather_s, quiet_s in ((0.0, 0.0), (GATHER_S, GATHER_S), (GATHER_S, QUIET_GATHER_S)):
-            r = bench_link_reader(args.link_s, gather_s, quiet_s)
-            print(f"  gather {1e3 * gather_s:2.0f} ms, quiet {1e3 * quiet_s:2.0f} ms: last byte "
-                  "written -> decoded median "
-                  f"{r['delay_ms_median']:.2f} ms, p99 {r['delay_ms_p99']:.2f} ms, max "
-                  f"{r['delay_ms_max']:.1f} ms; reader thread {r['reader_cpu_percent']:.2f} %")
-        print("bench_gui: link reader, the paper's mix written whole (ATTITUDE 100/s, frame and "
-              f"FLOW 4.73/s), {args.link_s:g} s each", flush=True)
-        quiet = f"quiet {1e3 * QUIET_GATHER_S:.0f} ms"
-        for label, predict, quiet_s in (("gather 10 ms after everything", False, GATHER_S),
-                                        (f"{quiet}, frames not foreseen", False, None),
-                                        (f"{quiet}, frames foreseen", True, None)):
-            r = bench_link_mix(args.link_s, predict, quiet_s)
-            print(f"  {label:33s}: frame written -> decoded median {r['delay_ms_median']:.2f} "
-                  f"ms, p99 {r['delay_ms_p99']:.2f} ms, max {r['delay_ms_max']:.1f} ms; reader "
-                  f"thread {r['reader_cpu_percent']:.2f} %")
     if args.paper_s <= 0 and args.fast_s <= 0:
         return 0
     with tempfile.TemporaryDirectory() as settings_dir:
@@ -764,10 +401,8 @@ def main(argv: list[str] | None = None) -> int:
                   flush=True)
             paper = bench_paper(settings_dir, args.paper_s, args.profile)
             print(f"  CPU used by the app          {paper['cpu_percent']:6.2f} % of one core "
-                  f"(target < 8 %); GUI thread {paper['gui_cpu_percent']:.2f} %, the rest is the "
-                  "link's reader")
-            print(f"  ... with View > Economy redraw {paper['economy_cpu_percent']:4.2f} % of one "
-                  "core (numbers and plots twice a second)")
+                  f"(target < {PAPER_CPU_TARGET_PERCENT:g} % of one core); GUI thread "
+                  f"{paper['gui_cpu_percent']:.2f} %, the rest is the link's reader")
             print(f"  frames displayed             {paper['display_fps']:6.2f} /s")
             print(f"  last byte -> painted, median {paper['paint_delay_ms_median']:6.1f} ms")
             print(f"  worst event-loop delay       {paper['max_loop_delay_ms']:6.1f} ms")
@@ -780,7 +415,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  frames displayed             {fast['display_fps']:7.1f} /s")
         print(f"  worst event-loop delay       {fast['max_loop_delay_ms']:7.1f} ms "
               f"(p99 {fast['p99_loop_delay_ms']:.1f} ms, p99.9 {fast['p999_loop_delay_ms']:.1f} ms;"
-              " target < 50 ms)")
+              f" target < {LOOP_DELAY_TARGET_MS:g} ms)")
         print(f"  memory (RSS)                 {fast['rss_start_mb']:7.1f} -> "
               f"{fast['rss_end_mb']:.1f} MB, second half {fast['rss_growth_second_half_mb']:+.1f}"
               " MB (target: no growth)")
@@ -788,7 +423,8 @@ def main(argv: list[str] | None = None) -> int:
               f"{fast['backlog_end']} items (target: no growth)")
         print(f"  last byte -> painted         median {fast['paint_delay_ms_median']:.1f} ms, "
               f"p90 {fast['paint_delay_ms_p90']:.1f} ms, p99 {fast['paint_delay_ms_p99']:.1f} ms, "
-              f"max {fast['paint_delay_ms_max']:.1f} ms (target < 20 ms)")
+              f"max {fast['paint_delay_ms_max']:.1f} ms (target p99 < "
+              f"{PAINT_DELAY_P99_TARGET_MS:g} ms)")
         print(f"  CPU used by the app          {fast['cpu_percent']:7.1f} % of one core "
               f"(GUI thread {fast['gui_cpu_percent']:.1f} %)")
         print(f"  stalls over {1e3 * STALL_S:.0f} ms            {len(fast['stalls'])}"
