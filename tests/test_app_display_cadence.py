@@ -7,7 +7,7 @@ from PySide6.QtCore import QTimer
 
 from eyes_of_gui.app.plots.live_plots import LivePlots
 from eyes_of_gui.app.session import display as display_module
-from eyes_of_gui.app.session.display import FOLLOW_FRAMES_SLACK, DisplayController
+from eyes_of_gui.app.session.display import DisplayController
 from eyes_of_gui.app.session.telemetry import TelemetryStore
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_view import FrameView
@@ -37,39 +37,21 @@ class _Wakes:
         self.count += 1
 
 
-def test_store_pairs_a_frame_with_the_flow_that_follows_it():
+def test_store_wakes_the_display_again_for_the_stored_frames_flow():
     wakes = _Wakes()
     store = TelemetryStore(wake=wakes)
     store.put(stereo_frame(1))
-    assert not store.frame_awaits_flow, "nothing learned yet: a first frame does not wait"
-    store.put(_flow(1))
     assert wakes.count == 1
-    store.drain()
-
-    store.put(stereo_frame(2))
-    assert wakes.count == 2
     assert store.frame_awaits_flow
-    store.put(_flow(2))
-    assert wakes.count == 3, "the awaited flow wakes the display again before any drain"
-    assert not store.frame_awaits_flow
-    store.put(_flow(2))
-    assert wakes.count == 3, "one wake-up per drain otherwise"
-
-
-def test_store_stops_pairing_after_a_frame_without_its_flow():
-    store = TelemetryStore()
-    store.put(stereo_frame(1))
     store.put(_flow(1))
-    store.drain()
+    assert wakes.count == 2, "the frame's flow wakes the display again before any drain"
+    assert not store.frame_awaits_flow
+    store.put(_flow(1))
     store.put(stereo_frame(2))
+    store.put(_flow(2))
+    assert wakes.count == 2, "at most two wake-ups per drain, however fast the device streams"
     store.drain()
     assert not store.frame_awaits_flow, "the frame is gone: nothing waits"
-    store.put(stereo_frame(3))
-    assert not store.frame_awaits_flow, "frame 2's flow never came: frame 3 is shown at once"
-    store.put(_flow(3))
-    store.drain()
-    store.put(stereo_frame(4))
-    assert store.frame_awaits_flow
 
 
 class ManualClock:
@@ -163,10 +145,10 @@ def _readout_writes(display, clock, monkeypatch) -> list[float]:
     return writes
 
 
-def test_numbers_and_plots_follow_slow_frames_and_go_back_to_10_hz_without_them(
+def test_numbers_change_with_each_slow_frame_and_at_10_hz_without_frames(
         display, clock, monkeypatch):
-    """At the paper's 4.7 frames/s the readout changes with each frame (one repaint per frame);
-    when frames stop, it goes on at 10 Hz from the attitude stream."""
+    """At the paper's 4.7 frames/s the readout changes with each frame (so its numbers are the
+    frame's); when frames stop, it goes on at 10 Hz from the attitude stream."""
     writes = _readout_writes(display, clock, monkeypatch)
     store = display.store
     t_us = [0]
@@ -184,13 +166,10 @@ def test_numbers_and_plots_follow_slow_frames_and_go_back_to_10_hz_without_them(
     for n in range(4):  # frames at the paper's rate, attitude-only ticks in between
         tick_at(n * period, frame_id=n + 1)
         tick_at(n * period + 0.1)
-    # Until a second frame has given the interval, the 10 Hz cadence; then the frames.
-    following = [t - 100.0 for t in writes if t - 100.0 >= period - 1e-9]
-    assert following == pytest.approx([period, 2 * period, 3 * period]), (
+    assert [t - 100.0 for t in writes] == pytest.approx([0, period, 2 * period, 3 * period]), (
         "between two frames the readout waits for the next one")
     writes.clear()
     last = 3 * period
-    for k in range(1, 8):  # frames stop; attitude goes on
+    for k in range(1, 21):  # frames stop for 2 s; attitude goes on
         tick_at(last + k * 0.1)
-    assert writes and writes[0] - 100.0 >= last + FOLLOW_FRAMES_SLACK * period - 0.1
-    assert len(writes) >= 4, "back to the 10 Hz cadence"
+    assert len([t for t in writes if t - 100.0 > last + 1.0]) >= 8, "then at 10 Hz"

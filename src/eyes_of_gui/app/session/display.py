@@ -1,9 +1,9 @@
 """The display timer: drains the telemetry store and updates every widget once per tick.
 
 GUI thread, at most 60 ticks a second. Each tick shows the newest frame and its arrows; numbers
-and plots change 10 times a second, or with each frame while frames come slower than that, and
-rates twice a second. The single-shot ``displayTimer`` is armed 100 ms after each tick, and
-sooner when the store wakes it for a new frame or flow report (docs/app.md, "How it works").
+and plots change with a frame, at most 10 times a second (on the timer alone while no frames
+come), rates twice a second. The single-shot ``displayTimer`` is armed 100 ms after each tick,
+and sooner when the store wakes it for a new frame or flow report (docs/app.md, "How it works").
 """
 
 from __future__ import annotations
@@ -43,12 +43,8 @@ numbers are unreadable, and every repaint of the window costs the same whatever 
 FLOW_WAIT_S = 0.010
 """How long a new frame may wait for its FLOW report, so image and arrows change in one repaint
 (the emulator's follows 2-3 ms after the frame); a later report gets a refresh of its own."""
-FOLLOW_FRAMES_SLACK = 1.5
-"""Numbers and plots follow slow frames while the next frame is due within this many frame
-intervals of the last one; a later frame hands them back to the 10 Hz cadence."""
-MAX_FOLLOWED_INTERVAL_S = 1.0
-"""Frames further apart than this are not followed (numbers frozen for a second look stuck),
-and a pause this long in the stream starts the interval estimate afresh."""
+FRAMES_STOPPED_S = 1.0
+"""With no frame for this long, numbers and plots change on the 10 Hz timer alone."""
 FIGURES_PERIOD_S = 0.5
 FLOW_STALE_S = 2.0
 """Arrows older than this (no new FLOW report) are taken down rather than left frozen."""
@@ -115,7 +111,6 @@ class DisplayController(QObject):
         self._min_interval_s = 1.0 / min(rate_hz, DEFAULT_DISPLAY_RATE_HZ)
         self._last_tick_s = 0.0
         self._last_frame_s: float | None = None
-        self._frame_interval_s: float | None = None
         self._running = False
         self.timer = QTimer(self)
         self.timer.setObjectName("displayTimer")
@@ -141,21 +136,7 @@ class DisplayController(QObject):
     def _on_timer(self) -> None:
         self.tick()
         if self._running:
-            # Following slow frames, the next tick comes with the next frame (its wake-up);
-            # this one only catches a frame that is late.
-            deadline_s = self._follow_deadline_s()
-            wait_s = READOUT_PERIOD_S
-            if deadline_s is not None:
-                wait_s = max(deadline_s - self._clock_s(), READOUT_PERIOD_S)
-            self.timer.start(round(wait_s * 1000))
-
-    def _follow_deadline_s(self) -> float | None:
-        """Until when numbers and plots wait for the next frame (None: not following)."""
-        interval = self._frame_interval_s
-        if (interval is None or interval <= READOUT_PERIOD_S
-                or self._last_frame_s is None):
-            return None
-        return self._last_frame_s + FOLLOW_FRAMES_SLACK * interval
+            self.timer.start(round(READOUT_PERIOD_S * 1000))
 
     def _on_data_ready(self) -> None:
         """Something to show: tick as soon as the rate limit allows."""
@@ -177,7 +158,6 @@ class DisplayController(QObject):
         self._last_flow_s = None
         self._bytes_mark = None
         self._last_frame_s = None
-        self._frame_interval_s = None
 
     @property
     def status(self) -> Status | None:
@@ -193,7 +173,7 @@ class DisplayController(QObject):
             self._show_status(drained.status)
         if drained.frame is not None:
             self._show_frame(drained)
-            self._note_frame_interval(now_s)
+            self._last_frame_s = now_s
         if drained.frames_received:
             self._rx_meter.add(now_s, drained.frames_received)
         self.metrics.frames_overwritten += drained.frames_overwritten
@@ -213,18 +193,12 @@ class DisplayController(QObject):
             self._pending_attitude = drained.attitudes[-1]
             self.plots.add_attitudes(drained.attitudes)
         self.pid.add_attitudes(drained.attitudes)
-        # Numbers and plots change in the same tick, so the window repaints once for both. With
-        # slow frames, in each frame's tick; else not in a tick that shows a new frame (unless
-        # overdue), so that at high frame rates plots never delay a frame's paint.
-        deadline_s = self._follow_deadline_s()
-        if deadline_s is not None and now_s < deadline_s:
-            slow_due = drained.frame is not None
-        else:
-            slow_due = now_s >= self._readout_due_s and (
-                drained.frame is None
-                or now_s >= self._readout_due_s + READOUT_PERIOD_S / 2
-            )
-        if force or slow_due:
+        # Numbers and plots change in a frame's tick (at most 10 times a second), so they belong
+        # to the frame shown and the window repaints once for all; without frames, on the timer.
+        frames_stopped = (self._last_frame_s is None
+                          or now_s - self._last_frame_s > FRAMES_STOPPED_S)
+        if force or (now_s >= self._readout_due_s
+                     and (drained.frame is not None or frames_stopped)):
             self._readout_due_s = now_s + READOUT_PERIOD_S
             self._write_readout()
             self.plots.refresh(now_s, force=force)
@@ -233,19 +207,6 @@ class DisplayController(QObject):
             self._show_figures(now_s)
 
     # -- pieces --------------------------------------------------------------------------------
-
-    def _note_frame_interval(self, now_s: float) -> None:
-        """Track the interval between shown frames (smoothed over a few frames)."""
-        if self._last_frame_s is not None:
-            interval = now_s - self._last_frame_s
-            previous = self._frame_interval_s
-            if interval > MAX_FOLLOWED_INTERVAL_S:
-                self._frame_interval_s = None
-            else:
-                self._frame_interval_s = (
-                    interval if previous is None else 0.7 * previous + 0.3 * interval
-                )
-        self._last_frame_s = now_s
 
     def _write_readout(self) -> None:
         if self._pending_flow is not None:

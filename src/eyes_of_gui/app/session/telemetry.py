@@ -2,9 +2,10 @@
 
 The reader thread calls ``TelemetryStore.put``, which only stores (the newest frame in one slot,
 FLOW and ATTITUDE in bounded deques, the newest STATUS) under one short lock; the display timer
-``drain``s it on the GUI thread. The first frame or flow report after a drain calls ``wake``;
-a frame whose FLOW report follows it is ``frame_awaits_flow``; ``clear(until_frame_id=...)``
-drops what comes before a replay's seek target (docs/app.md, "How it works").
+``drain``s it on the GUI thread. The first frame or flow report after a drain calls ``wake``,
+and the stored frame's FLOW report once more; a frame stored without it is
+``frame_awaits_flow``; ``clear(until_frame_id=...)`` drops what comes before a replay's seek
+target (docs/app.md, "How it works").
 """
 
 from __future__ import annotations
@@ -69,6 +70,7 @@ class TelemetryStore:
         self._clock = clock
         self.wake = wake
         self._wake_armed = True
+        self._pair_wake_armed = True
         self._frame: TimedFrame | None = None
         self._frames_received = 0
         self._frames_overwritten = 0
@@ -76,9 +78,6 @@ class TelemetryStore:
         self._attitudes: deque[Attitude] = deque(maxlen=depth)
         self._status: Status | None = None
         self._overflow = 0
-        self._last_frame_id: int | None = None
-        self._flow_follows_frames = False
-        self._awaited_flow_id: int | None = None
         self._discard_until_id: int | None = None
         self.discarded = 0
         """Messages dropped while waiting for the frame a seek asked for (``clear``)."""
@@ -101,19 +100,14 @@ class TelemetryStore:
                 self._frame = TimedFrame(message, t_rx_s)
                 self._frames_received += 1
                 self.total_frames += 1
-                self._last_frame_id = message.frame_id
-                self._awaited_flow_id = message.frame_id if self._flow_follows_frames else None
-                self._flow_follows_frames = False
                 wake, self._wake_armed = self._wake_armed, False
             elif isinstance(message, FlowReport):
                 self._append(self._flows, TimedFlow(message, t_rx_s))
-                if message.frame_id == self._last_frame_id:
-                    self._flow_follows_frames = True
-                if message.frame_id == self._awaited_flow_id:
-                    self._awaited_flow_id = None
-                    wake, self._wake_armed = True, False
-                else:
-                    wake, self._wake_armed = self._wake_armed, False
+                paired = (self._pair_wake_armed and self._frame is not None
+                          and self._frame.frame.frame_id == message.frame_id)
+                wake = self._wake_armed or paired
+                self._wake_armed = False
+                self._pair_wake_armed &= not paired
             elif isinstance(message, Attitude):
                 self._append(self._attitudes, message)
             elif isinstance(message, Status):
@@ -150,8 +144,6 @@ class TelemetryStore:
         """
         with self._lock:
             self._empty()
-            self._last_frame_id = None
-            self._flow_follows_frames = False
             self._discard_until_id = until_frame_id
 
     def _empty(self) -> None:
@@ -164,14 +156,16 @@ class TelemetryStore:
         self._status = None
         self._overflow = 0
         self._wake_armed = True
-        self._awaited_flow_id = None
+        self._pair_wake_armed = True
 
     @property
     def frame_awaits_flow(self) -> bool:
-        """A frame is stored whose FLOW report is expected next: the last frame's followed it,
-        so the display may hold this one back briefly and show both in one repaint."""
+        """A frame is stored without its FLOW report (the last one stored is another frame's),
+        so the display may hold it back briefly and show both in one repaint."""
         with self._lock:
-            return self._frame is not None and self._awaited_flow_id is not None
+            frame = self._frame
+            return frame is not None and not (
+                self._flows and self._flows[-1].report.frame_id == frame.frame.frame_id)
 
     def backlog(self) -> int:
         """Items waiting for the next drain (a growing backlog means the GUI can't keep up)."""
