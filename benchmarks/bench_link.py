@@ -133,7 +133,7 @@ def bench_link_mix(seconds: float, foresee: bool, quiet_s: float | None = None) 
     ``MIX_WARMUP_FRAMES`` left out) and the reader thread's CPU (its own clock, % of one core).
     """
     from eyes_of_gui.protocol import framing
-    from eyes_of_gui.protocol.gathering import QUIET_GATHER_S, GatherPolicy
+    from eyes_of_gui.protocol.gathering import GatherPolicy
     from eyes_of_gui.protocol.messages import Attitude, FlowReport, SensorFrame, StereoFrame
 
     written_s: dict[int, float] = {}
@@ -170,8 +170,7 @@ def bench_link_mix(seconds: float, foresee: bool, quiet_s: float | None = None) 
                                 (4, 5, 16384))
             os.write(master, framing.encode(attitude, seq := (seq + 1) & 0xFFFF))
 
-    policy = GatherPolicy(quiet_gather_s=QUIET_GATHER_S if quiet_s is None else quiet_s,
-                          foresee_frames=foresee)
+    policy = GatherPolicy(quiet_gather_s=quiet_s, foresee_frames=foresee)
     cpu_s = _run_reader(seconds, write_mix, on_message, policy)
     delays_s = [t_s - written_s[i] for i, t_s in arrived
                 if i in written_s and i > MIX_WARMUP_FRAMES]
