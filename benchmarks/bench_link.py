@@ -123,11 +123,11 @@ def bench_link_reader(seconds: float, gather_s: float, quiet_s: float) -> dict:
     return _delay_figures(delays_s, cpu_s, seconds)
 
 
-def bench_link_mix(seconds: float, foresee: bool, quiet_s: float | None = None) -> dict:
+def bench_link_mix(seconds: float, foresee: bool, quiet_s: float) -> dict:
     """The reader thread on a pty fed the paper's mix, each message written whole (as a USB
     packet or the emulator's pty brings it): ATTITUDE every 10 ms, a stereo frame every
     1/4.73 s with its FLOW 2 ms later. ``foresee`` False makes the reader ignore when the next
-    frame is due; ``quiet_s`` replaces ``QUIET_GATHER_S``.
+    frame is due; ``quiet_s`` is the wait after routine telemetry.
 
     Returns the delay from writing a frame to ``on_message`` (median, p99, worst, ms; the first
     ``MIX_WARMUP_FRAMES`` left out) and the reader thread's CPU (its own clock, % of one core).
@@ -200,8 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     quiet = f"quiet {1e3 * QUIET_GATHER_S:.0f} ms"
     for label, foresee, quiet_s in ((f"gather {1e3 * GATHER_S:.0f} ms after everything", False,
                                      GATHER_S),
-                                    (f"{quiet}, frames not foreseen", False, None),
-                                    (f"{quiet}, frames foreseen", True, None)):
+                                    (f"{quiet}, frames not foreseen", False,
+                                     QUIET_GATHER_S),
+                                    (f"{quiet}, frames foreseen", True, QUIET_GATHER_S)):
         r = bench_link_mix(args.link_s, foresee, quiet_s)
         print(f"  {label:33s}: frame written -> decoded median {r['delay_ms_median']:.2f} "
               f"ms, p99 {r['delay_ms_p99']:.2f} ms, max {r['delay_ms_max']:.1f} ms; reader "

@@ -25,9 +25,10 @@ import pytest
 import serial
 import serial.rfc2217
 
-from eyes_of_gui.protocol import framing, gathering
+from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import link as link_module
 from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.protocol.gathering import GatherPolicy
 from eyes_of_gui.protocol.link import READER_THREAD_NAME, Link, RetryPolicy
 from eyes_of_gui.protocol.ports import PortInfo
 from eyes_of_gui.sim.config import EmulatorConfig
@@ -440,12 +441,11 @@ def test_reopen_while_unplugged_is_a_one_line_error(pty_device, monkeypatch):
     link.close()
 
 
-def test_a_message_written_whole_is_not_held_back_for_gathering(device, monkeypatch):
+def test_a_message_written_whole_is_not_held_back_for_gathering(device):
     """A USB packet brings a whole message at once: after a quiet line the reader hands it on
     without waiting for more (gathering only delays what arrives after a read)."""
-    monkeypatch.setattr(gathering, "GATHER_S", 3 * WAIT_S)
     inbox = Inbox()
-    link = _open(device, inbox, handshake=False)
+    link = _open(device, inbox, handshake=False, gathering=GatherPolicy(gather_s=3 * WAIT_S))
     try:
         device.write(m.Status(1, 1, 1, 0, 1, 0, 0, 211_300))
         inbox.wait(lambda: len(inbox.messages) == 1)
@@ -457,13 +457,12 @@ QUIET_STATUS = m.Status(1, 1, 1, 0, 1, 0, 0, 211_300)
 
 
 @pytest.fixture
-def quiet(device, monkeypatch):
-    """A link whose reader has just read a STATUS and gathers for ``QUIET_GATHER_S``, set far
+def quiet(device):
+    """A link whose reader has just read a STATUS and gathers for its quiet wait, set far
     longer than any wait of these tests (and than the whole retry budget)."""
-    monkeypatch.setattr(gathering, "GATHER_S", 0.0)
-    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
     inbox = Inbox()
-    link = _open(device, inbox, handshake=False)
+    link = _open(device, inbox, handshake=False,
+                 gathering=GatherPolicy(gather_s=0.0, quiet_gather_s=10 * WAIT_S))
     device.write(QUIET_STATUS)
     inbox.wait(lambda: len(inbox.messages) == 1)
     yield link, inbox
@@ -492,11 +491,11 @@ def test_a_command_cuts_the_quiet_wait_short(quiet, device):
     assert not reader.is_alive()
 
 
-def test_what_follows_a_frame_is_not_held_back(device, monkeypatch):
+def test_what_follows_a_frame_is_not_held_back(device):
     """A frame's FLOW report follows it: after a frame the reader waits only ``GATHER_S``."""
-    monkeypatch.setattr(gathering, "QUIET_GATHER_S", 10 * WAIT_S)
     inbox = Inbox()
-    link = _open(device, inbox, handshake=False)
+    link = _open(device, inbox, handshake=False,
+                 gathering=GatherPolicy(quiet_gather_s=10 * WAIT_S))
     try:
         device.write(stereo_frame(7))
         inbox.wait(lambda: len(inbox.messages) == 1)

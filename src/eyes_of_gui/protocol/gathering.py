@@ -52,12 +52,12 @@ class GatherPolicy:
     the next frame is due (the quiet wait then runs its full length before a frame as well).
     """
 
-    def __init__(self, *, gather_s: float | None = None, quiet_gather_s: float | None = None,
+    def __init__(self, *, gather_s: float = GATHER_S, quiet_gather_s: float = QUIET_GATHER_S,
                  foresee_frames: bool = True) -> None:
         self.gather_s = gather_s
-        """The short wait; None: ``GATHER_S``, read at each wait."""
+        """The short wait."""
         self.quiet_gather_s = quiet_gather_s
-        """The wait after routine telemetry; None: ``QUIET_GATHER_S``, read at each wait."""
+        """The wait after routine telemetry."""
         self.foresee_frames = foresee_frames
         """Whether the quiet wait ends ``FRAME_LEAD_S`` before the next frame is expected."""
         self._intervals: deque[float] = deque(maxlen=FRAME_HISTORY)
@@ -100,10 +100,10 @@ class GatherPolicy:
         """
         if read_bytes >= GATHER_BELOW_BYTES:
             return 0.0
-        gather_s = GATHER_S if self.gather_s is None else self.gather_s
+        gather_s = self.gather_s
         if not routine_only or partial or awaiting_answer:
             return gather_s
-        quiet_s = QUIET_GATHER_S if self.quiet_gather_s is None else self.quiet_gather_s
+        quiet_s = self.quiet_gather_s
         due_s = self.next_frame_s() if self.foresee_frames else None
         if due_s is None or now_s > due_s + (self.frame_interval_s() or 0.0):
             # No stream, or the frame is a whole interval overdue: it isn't coming soon.
