@@ -109,13 +109,9 @@ def _export(reader: RecordingReader, options: argparse.Namespace) -> int:
         else:
             summary = export_npz(reader, options.out, overwrite=options.force,
                                  compress=options.compress)
-    except ExportError as exc:
-        sys.stderr.write(f"eyes-of-export: {exc}\n")
-        return EXIT_OUTPUT
-    except OSError as exc:
+    except (ExportError, OSError) as exc:
         target = options.out or default_out(reader.path, "_csv" if options.to == "csv" else ".npz")
-        sys.stderr.write(f"eyes-of-export: cannot write {target}: {exc.strerror or exc}\n")
-        return EXIT_OUTPUT
+        return _output_failed(exc, target)
     first, *notes = summary.describe().splitlines()
     if not options.quiet:
         sys.stdout.write(first + "\n")
@@ -132,8 +128,7 @@ def _analyse(reader: RecordingReader, options: argparse.Namespace) -> int:
         try:  # before the analysis, which takes a while
             check_out(options.out, reader.path, ANALYSIS_CSV, overwrite=options.force)
         except ExportError as exc:
-            sys.stderr.write(f"eyes-of-export: {exc}\n")
-            return EXIT_OUTPUT
+            return _output_failed(exc, options.out)
     try:
         result = analyse(reader, method=options.method, dref=options.dref,
                          reference=options.reference)
@@ -155,13 +150,19 @@ def _write_comparison(write_csv: Callable[[Path], None], reader: RecordingReader
     """``--analyse --out``: the comparison CSV, replacing only an earlier one with --force."""
     try:
         write_output(options.out, reader.path, ANALYSIS_CSV, write_csv, overwrite=options.force)
-    except ExportError as exc:
-        sys.stderr.write(f"eyes-of-export: {exc}\n")
-        return EXIT_OUTPUT
-    except OSError as exc:
-        sys.stderr.write(f"eyes-of-export: cannot write {options.out}: {exc.strerror or exc}\n")
-        return EXIT_OUTPUT
+    except (ExportError, OSError) as exc:
+        return _output_failed(exc, options.out)
     return EXIT_OK
+
+
+def _output_failed(exc: ExportError | OSError, target: object) -> int:
+    """Say in one line why ``target`` was not written (a refusal says it all; a write error is
+    named with the output, not the workspace it was built in) and return ``EXIT_OUTPUT``."""
+    if isinstance(exc, OSError):
+        sys.stderr.write(f"eyes-of-export: cannot write {target}: {exc.strerror or exc}\n")
+    else:
+        sys.stderr.write(f"eyes-of-export: {exc}\n")
+    return EXIT_OUTPUT
 
 
 def _info(reader: RecordingReader) -> int:
