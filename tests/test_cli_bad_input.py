@@ -17,7 +17,9 @@ import pytest
 from PySide6.QtCore import QSettings
 
 from eyes_of_gui.app.cli import parse_args
-from eyes_of_gui.app.settings_file import MARKER_KEY, settings_file_problem
+from eyes_of_gui.app.recording.recording_control import FOLDER_KEY
+from eyes_of_gui.app.settings_file import APP_GROUPS, MARKER_KEY, settings_file_problem
+from eyes_of_gui.app.window import settings as window_settings
 
 WAIT_S = 30.0
 
@@ -174,3 +176,11 @@ def test_ctrl_c_ends_the_app_quietly(tmp_path, press_when):
     assert code == 130, shown
     assert b"Traceback" not in shown and b"KeyboardInterrupt" not in shown
     assert b"eyes-of-gui: interrupted" in shown
+
+
+def test_every_group_the_app_writes_is_recognised_as_ours():
+    """``settings_file`` lists the groups on its own (it runs before Qt); it must know every
+    group a key of the app is saved under, or a file the app wrote would be refused."""
+    keys = [s.key for s in window_settings.SETTINGS]
+    keys += [window_settings.GEOMETRY_KEY, window_settings.STATE_KEY, FOLDER_KEY, MARKER_KEY]
+    assert {key.split("/", 1)[0] for key in keys} <= APP_GROUPS
