@@ -56,7 +56,6 @@ class Drained:
     telemetry_overflow: int = 0
 
 
-
 class TelemetryStore:
     """Latest-frame slot plus bounded deques; ``put`` from any thread, ``drain`` from one."""
 
