@@ -57,7 +57,10 @@ def ensure_venv(extras: tuple[str, ...]) -> Path:
     python = venv_python()
     if not python.exists():
         print(f"dev.py: creating virtual environment in {VENV_DIR}", flush=True)
-        venv.EnvBuilder(with_pip=True, clear=True).create(VENV_DIR)
+        # Only a broken venv of ours (it has its pyvenv.cfg) is wiped first; a folder named by
+        # EYES_OF_VENV that holds anything else keeps it.
+        ours = (VENV_DIR / "pyvenv.cfg").is_file()
+        venv.EnvBuilder(with_pip=True, clear=ours).create(VENV_DIR)
     stamp, fingerprint = _stamp(extras)
     if not stamp.exists() or stamp.read_text() != fingerprint:
         spec = f"{ROOT}[{','.join(extras)}]" if extras else str(ROOT)

@@ -86,3 +86,30 @@ def test_ctrl_c_goes_to_the_child_and_gives_its_status_without_a_traceback(dev):
              "signal.signal(signal.SIGINT, signal.SIG_DFL); os.kill(os.getpid(), signal.SIGINT)")
     assert dev.run_child([sys.executable, "-c", child]) == 130
     assert dev.run_child([sys.executable, "-c", "raise SystemExit(3)"]) == 3
+
+
+def test_a_venv_folder_that_is_not_a_venv_keeps_its_files(dev, tmp_path, monkeypatch):
+    """EYES_OF_VENV naming a folder of the user's: the venv is made beside its files, not
+    over them (only a broken venv of ours, with its pyvenv.cfg, is cleared first)."""
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("keep me")
+    made: list[bool] = []
+
+    class Builder:
+        def __init__(self, *, with_pip: bool, clear: bool) -> None:
+            made.append(clear)
+
+        def create(self, path: Path) -> None:
+            assert path == folder
+
+    monkeypatch.setattr(dev, "VENV_DIR", folder)
+    monkeypatch.setattr(dev.venv, "EnvBuilder", Builder)
+    monkeypatch.setattr(dev, "_stamp", lambda extras: (folder / ".stamp", "x"))
+    (folder / ".stamp").write_text("x")
+    dev.ensure_venv(())
+    assert made == [False]
+    assert (folder / "notes.txt").read_text() == "keep me"
+    (folder / "pyvenv.cfg").write_text("home = /nowhere\n")
+    dev.ensure_venv(())
+    assert made == [False, True]
