@@ -23,7 +23,7 @@ CORE_SRC = core/src/codec.c core/src/messages.c core/src/params.c core/src/flow.
            core/src/refined.c core/src/emath.c core/src/control.c core/src/storage.c \
            core/src/commands.c core/src/device.c
 CORE_HDR = $(wildcard core/include/eyes/*.h) $(wildcard core/src/*.h)
-HOST_SRC = port/host/host_port.c
+HOST_SRC = port/host/host_port.c port/host/host_messages.c
 HOST_HDR = port/host/host_port.h
 
 BUILD = build

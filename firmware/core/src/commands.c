@@ -17,11 +17,6 @@ static int minor(const eyes_core *core)
     return core->config.protocol_minor;
 }
 
-static int new_in_1_1(uint8_t type)
-{
-    return type == EYES_GET_PARAM_INFO || type == EYES_PARAM_STORAGE;
-}
-
 void eyes_commands_reset(eyes_core *core)
 {
     core->dup_count = 0;
@@ -198,6 +193,7 @@ static int execute(eyes_core *core, const eyes_command *c, eyes_answer *reply)
     }
     int code;
     int index;
+    uint16_t id;
     switch (c->type) {
     case EYES_HELLO:
         return hello(core, c, reply);
@@ -252,19 +248,20 @@ static int execute(eyes_core *core, const eyes_command *c, eyes_answer *reply)
         return 0;
     case EYES_GET_PARAM:
     case EYES_SET_PARAM:
-        index = param_index(core, c->u.param.param_id);
+        id = c->type == EYES_SET_PARAM ? c->u.set_param.param_id : c->u.get_param.param_id;
+        index = param_index(core, id);
         if (index < 0) {
             return EYES_NAK_UNKNOWN_PARAM;
         }
         if (c->type == EYES_SET_PARAM) {
-            int32_t value = c->u.param.value;
+            int32_t value = c->u.set_param.value;
             if (value < eyes_params[index].minimum || value > eyes_params[index].maximum) {
                 return EYES_NAK_OUT_OF_RANGE;
             }
             eyes_set_param(core, (unsigned)index, value);
         }
         reply->type = EYES_PARAM_VALUE;
-        reply->id = c->u.param.param_id;
+        reply->id = id;
         reply->value = core->params[index];
         return 0;
     case EYES_GET_PARAM_INFO:
@@ -298,7 +295,7 @@ static void dispatch(eyes_core *core, const eyes_frame *frame)
         nak(core, seq, type, EYES_NAK_UNKNOWN_COMMAND); /* an unknown or device -> host type */
         return;
     }
-    int unknown_here = minor(core) == 0 && new_in_1_1(type);
+    int unknown_here = eyes_command_since(type) > minor(core); /* a type newer than ours */
     if (decoded == EYES_DECODE_BAD_PAYLOAD) {
         nak(core, seq, type, unknown_here ? EYES_NAK_UNKNOWN_COMMAND : EYES_NAK_BAD_PAYLOAD);
         return;

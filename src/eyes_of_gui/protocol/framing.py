@@ -34,10 +34,11 @@ DEFAULT_MAX_PAYLOAD = 2048
 ABSOLUTE_MAX_PAYLOAD = 65535
 """HELLO_REPLY.max_payload is a u16."""
 
+CRC_RESIDUE = 0x2144DF1C
+"""CRC-32 (reflected, final xor) of any data followed by its own CRC in little-endian order,
+so one crc32 call checks a whole body without slicing the CRC off."""
+
 _HEADER = struct.Struct("<BBH")
-# CRC-32 (reflected, final xor) of any data followed by its own CRC in little-endian order is
-# this constant, so one crc32 call checks a whole body without slicing the CRC off.
-_CRC_RESIDUE = 0x2144DF1C
 _DELIMITER = b"\x00"
 
 
@@ -213,7 +214,7 @@ class StreamDecoder:
             if len(body) < HEADER_SIZE + CRC_SIZE:
                 stats.framing_errors += 1
                 continue
-            if crc32(body) != _CRC_RESIDUE:
+            if crc32(body) != CRC_RESIDUE:
                 stats.crc_errors += 1
                 continue
             ver_flags, type_id, seq = unpack_header(body)

@@ -48,14 +48,14 @@ from eyes_of_gui.protocol.wire import (
 
 __all__ = [
     "CENTIDEGREES", "COMMAND_TYPES", "FLOW_SCALE", "FLOW_STEPS", "KD_STEPS", "KP_STEPS",
-    "MAX_TEXT_BYTES", "MESSAGE_TYPES", "PARAMS", "PARAMS_BY_NAME", "PID_LIMITS", "PROTOCOL_MAJOR",
-    "PROTOCOL_MINOR", "Ack", "Attitude", "Axis", "Calibrate", "Capability", "Command",
-    "DeviceMode", "Direction", "ErrorBits", "Field", "FlowReport", "FlowValid", "GetParam",
-    "GetParamInfo", "GetPid", "Hello", "HelloReply", "Message", "MessageType", "Move", "Nak",
-    "NakCode", "Param", "ParamId", "ParamInfo", "ParamKind", "ParamStorage", "ParamValue",
-    "PayloadError", "PidLimits", "PidSteps", "PidValues", "Ping", "SensorFlags", "SensorFrame",
-    "SetParam", "SetPid", "SetReference", "SetTracking", "Start", "Status", "StatusFlags",
-    "StereoFrame", "Stop", "StorageAction", "Unit", "message",
+    "MAX_TEXT_BYTES", "MESSAGE_TYPES", "MOVE_MAX_STEP_CDEG", "PARAMS", "PARAMS_BY_NAME",
+    "PID_LIMITS", "PROTOCOL_MAJOR", "PROTOCOL_MINOR", "Ack", "Attitude", "Axis", "Calibrate",
+    "Capability", "Command", "DeviceMode", "Direction", "ErrorBits", "Field", "FlowReport",
+    "FlowValid", "GetParam", "GetParamInfo", "GetPid", "Hello", "HelloReply", "Message",
+    "MessageType", "Move", "Nak", "NakCode", "Param", "ParamId", "ParamInfo", "ParamKind",
+    "ParamStorage", "ParamValue", "PayloadError", "PidLimits", "PidSteps", "PidValues", "Ping",
+    "SensorFlags", "SensorFrame", "SetParam", "SetPid", "SetReference", "SetTracking", "Start",
+    "Status", "StatusFlags", "StereoFrame", "Stop", "StorageAction", "Unit", "message",
     "stereo_frame_payload_bytes",
 ]
 
@@ -77,6 +77,8 @@ class PidLimits(NamedTuple):
 
 PID_LIMITS = PidLimits()
 """The one statement of the PID ranges: SET_PID outside them is NAKed OUT_OF_RANGE."""
+MOVE_MAX_STEP_CDEG = 9000
+"""The one statement of MOVE's largest step (90 deg): a larger one is NAKed OUT_OF_RANGE."""
 
 
 # ---------------------------------------------------------------- device -> host
@@ -246,7 +248,7 @@ class ParamValue(Message):
     command_seq: int | None = wire("u16", "seq of the command this answers", since=1)
 
 
-@message(MessageType.PARAM_INFO)
+@message(MessageType.PARAM_INFO, since=1)
 class ParamInfo(Message):
     """One entry of the device's parameter list (answers GET_PARAM_INFO; 1.1)."""
 
@@ -348,14 +350,14 @@ class SetParam(Command):
     value: int = wire("i32", "in the parameter's unit")
 
 
-@message(MessageType.GET_PARAM_INFO, reply=ParamInfo)
+@message(MessageType.GET_PARAM_INFO, reply=ParamInfo, since=1)
 class GetParamInfo(Command):
     """Ask for entry ``index`` of the parameter list; PARAM_INFO, then ACK (1.1)."""
 
     index: int = wire("u16", "0 .. count - 1 (NAK OUT_OF_RANGE beyond)")
 
 
-@message(MessageType.PARAM_STORAGE)
+@message(MessageType.PARAM_STORAGE, since=1)
 class ParamStorage(Command):
     """Store the parameters and PIDs in flash, load them back, or restore defaults (1.1)."""
 

@@ -172,6 +172,8 @@ class Message:
 
     __slots__ = ()
     TYPE_ID: ClassVar[int]
+    SINCE: ClassVar[int] = 0
+    """The minor version that added the message type (0: there from 1.0)."""
     LAYOUT: ClassVar[tuple[Field, ...]]
     """The payload's fields in wire order (the spec's table is generated from it)."""
 
@@ -199,11 +201,12 @@ MESSAGE_TYPES: dict[int, type[Message]] = {}
 
 
 @dataclass_transform(frozen_default=True, field_specifiers=(wire,))
-def message(type_id: int, *, reply: type[Message] | None = None,
+def message(type_id: int, *, reply: type[Message] | None = None, since: int = 0,
             registry: dict[int, type[Message]] | None = None) -> Callable[[type[_M]], type[_M]]:
     """Make the class a frozen, slotted dataclass with the codec of its ``wire`` fields (unless
     it defines ``encode_payload``, ``decode_payload`` and ``LAYOUT`` itself) and register it
-    under ``type_id`` in ``registry`` (``MESSAGE_TYPES``; ids must be unique)."""
+    under ``type_id`` in ``registry`` (``MESSAGE_TYPES``; ids must be unique). ``since=N``: the
+    type was added by minor version N (a device answering as an older minor does not know it)."""
     types = MESSAGE_TYPES if registry is None else registry
 
     def build(cls: type[_M]) -> type[_M]:
@@ -219,6 +222,7 @@ def message(type_id: int, *, reply: type[Message] | None = None,
         if not own:
             install_codec(cls)
         cls.TYPE_ID = type_id
+        cls.SINCE = since
         if reply is not None:
             cls.REPLY_TYPE = reply
         types[type_id] = cls
