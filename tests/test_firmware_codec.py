@@ -29,50 +29,31 @@ def _entry_id(entry: dict) -> str:
 
 
 def _fields(entry: dict) -> dict:
-    """(ints, floats, texts, pixels, minor) for host_encode from a golden entry's fields."""
-    f = entry["fields"]
-    kind = entry["type"]
-    minor = 0 if f.get("command_seq", 0) is None or f.get("device_major", 0) is None else 1
-    if kind == "HELLO_REPLY":
-        ints = [f["protocol_major"], f["protocol_minor"], f["sensor_width"], f["sensor_height"],
-                f["sensor_bits"], f["sensor_count"], f["capabilities"], f["max_payload"],
-                f["command_seq"] or 0]
-        return {"fields": ints, "texts": (f["firmware_version"], f["device_name"]),
-                "minor": minor}
-    if kind == "PID_VALUES":
-        ints = [f["axis"], f["kp_centi"], f["ki"], f["kd_tenthousandths"], f["command_seq"] or 0]
-        return {"fields": ints, "minor": minor}
-    if kind == "PARAM_VALUE":
-        return {"fields": [f["param_id"], f["value"], f["command_seq"] or 0], "minor": minor}
-    if kind == "PARAM_INFO":
-        ints = [f[k] for k in ("command_seq", "index", "count", "param_id", "kind", "minimum",
-                               "maximum", "default", "value")]
-        return {"fields": ints, "texts": (f["name"], f["unit"], f["description"])}
-    if kind == "STEREO_FRAME":
-        left, right = f["left"], f["right"]
-        pixels = np.array([left["pixels"], right["pixels"]], np.uint8)
-        ints = [f["frame_id"], f["t_start_us"], f["t_end_us"], pixels.shape[2], pixels.shape[1],
-                left["squal"], left["flags"], left["pixel_sum"], right["squal"], right["flags"],
-                right["pixel_sum"]]
-        return {"fields": ints, "pixels": pixels.tobytes()}
-    if kind == "FLOW":
-        names = ("frame_id", "t_us", "left_dx_q", "left_dy_q", "right_dx_q", "right_dy_q",
-                 "fused_dx_q", "fused_dy_q", "rotation_q", "valid_flags", "correction_dx_q",
-                 "correction_dy_q", "correction_pitch_cdeg", "correction_yaw_cdeg")
-        return {"fields": [f[k] for k in names]}
-    if kind == "ATTITUDE":
-        ints = [f["t_us"], f["pitch_cdeg"], f["roll_cdeg"], f["yaw_cdeg"], *f["gyro_raw"],
-                *f["accel_raw"]]
-        return {"fields": ints, "floats": (f["quat_w"], f["quat_x"], f["quat_y"], f["quat_z"])}
-    if kind == "STATUS":
-        names = ("t_us", "mode", "flags", "error_bits", "frames_captured", "frames_dropped",
-                 "commands_received", "frame_period_us")
-        return {"fields": [f[k] for k in names]}
-    if kind == "ACK":
-        return {"fields": [f["command_seq"], f["command_type"]]}
-    if kind == "NAK":
-        return {"fields": [f["command_seq"], f["command_type"], f["code"]], "minor": minor}
-    raise AssertionError(kind)
+    """host_encode's arguments from a golden entry: its fields in layout order, as integers,
+    floats, texts and images (the generated host_encode takes them so); the sender's version
+    is the core's own, and a 1.0 entry (appended fields None) is encoded with minor 0."""
+    f = dict(entry["fields"])
+    if "left" in f:  # STEREO_FRAME: its images give W and H
+        f["height"], f["width"] = np.asarray(f["left"]["pixels"]).shape
+    ints, floats, texts, images, minor = [], [], [], [], 1
+    for field in m.MESSAGE_TYPES[m.MessageType[entry["type"]]].LAYOUT:
+        group, _, name = field.name.rpartition(".")
+        value = (f[group] if group else f)[name]
+        if field.name in ("device_major", "device_minor"):
+            minor = 0 if value is None else minor
+        elif field.since and value is None:
+            minor = 0
+            ints.append(0)  # left out by minor 0, but host_encode reads every field
+        elif field.ctype == "text":
+            texts.append(value)
+        elif field.ctype == "float":
+            floats.append(value)
+        elif field.ctype.endswith("[H*W]"):
+            images.append(np.asarray(value, np.uint8).tobytes())
+        else:
+            ints += value if isinstance(value, list) else [value]
+    return {"fields": ints, "floats": tuple(floats), "texts": tuple(texts),
+            "pixels": b"".join(images), "minor": minor}
 
 
 DEVICE_ENTRIES = [e for e in GOLDEN if m.MessageType[e["type"]] >= 0x80]

@@ -29,7 +29,8 @@ sender's own version (``EYES_PROTOCOL_MAJOR`` and ``minor``). Enum prefixes are
 
 ``python3 firmware/tools/gen_wire.py`` rewrites the files; ``--check`` exits 1 when a committed
 file differs from what it would write (``tests/test_wire_generator.py`` runs it in CI);
-``--declarations SRC`` reads the declarations from another ``src`` directory.
+``--declarations SRC`` reads the declarations from another ``src`` directory, ``--output DIR``
+writes (or checks) the files under another firmware directory.
 """
 
 from __future__ import annotations
@@ -827,13 +828,13 @@ def host_messages_c(out: list[CMessage], inbound: list[CMessage]) -> str:
 # ---------------------------------------------------------------- main
 
 
-def generate(d: Declarations) -> dict[Path, str]:
-    """Every output file's path and text."""
+def generate(d: Declarations) -> dict[str, str]:
+    """Every output file's text, by its path under firmware/."""
     out, inbound = model(d)
-    return {FIRMWARE / "core/include/eyes/protocol.h": protocol_h(d),
-            FIRMWARE / "core/include/eyes/messages.h": messages_h(out, inbound, d),
-            FIRMWARE / "core/src/messages.c": messages_c(out, inbound, d),
-            FIRMWARE / "port/host/host_messages.c": host_messages_c(out, inbound)}
+    return {"core/include/eyes/protocol.h": protocol_h(d),
+            "core/include/eyes/messages.h": messages_h(out, inbound, d),
+            "core/src/messages.c": messages_c(out, inbound, d),
+            "port/host/host_messages.c": host_messages_c(out, inbound)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -842,6 +843,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="exit 1 if a committed file differs from the generated one")
     parser.add_argument("--declarations", type=Path, default=ROOT / "src", metavar="SRC",
                         help="the src directory holding eyes_of_gui.protocol (default: ours)")
+    parser.add_argument("--output", type=Path, default=FIRMWARE, metavar="DIR",
+                        help="the firmware directory written or checked (default: ours)")
     options = parser.parse_args(argv)
     try:
         files = generate(load(options.declarations))
@@ -853,11 +856,14 @@ def main(argv: list[str] | None = None) -> int:
               "firmware/tools/gen_wire.py)", file=sys.stderr)
         return 2
     stale = []
-    for path, text in files.items():
+    for name, text in files.items():
+        path = options.output / name
         if options.check:
             if not path.exists() or path.read_text(encoding="utf-8") != text:
-                stale.append(str(path.relative_to(ROOT)))
+                where = path.resolve()
+                stale.append(str(where.relative_to(ROOT) if where.is_relative_to(ROOT) else path))
         else:
+            path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text, encoding="utf-8")
     if stale:
         print("stale generated wire code (run .venv/bin/python firmware/tools/gen_wire.py): "

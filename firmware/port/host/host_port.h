@@ -112,8 +112,10 @@ int64_t host_bench_flow(const uint8_t *reference, const uint8_t *current, unsign
 int64_t host_bench_refined(const uint8_t *reference, const uint8_t *current, unsigned width,
                            unsigned height, uint32_t repeats);
 uint32_t host_bench_crc(int impl, const uint8_t *data, size_t length, uint32_t repeats);
-/* Encode a device -> host message from its fields (the golden vectors): `fields` as the
- * layout lists them, texts from `texts`. Returns the payload length. */
+/* Encode a device -> host message from its fields (the golden vectors), in layout order: the
+ * integers (arrays element by element) in `fields`, the floats in `floats`, the texts in
+ * `texts`, the images one after the other in `pixels`. Returns the payload length.
+ * This and host_decode_command are generated (host_messages.c, firmware/tools/gen_wire.py). */
 size_t host_encode(uint8_t type, const int64_t *fields, const double *floats,
                    const char *const *texts, const uint8_t *pixels, int minor, uint8_t *out);
 /* Decode a command payload: out[0] = result (EYES_DECODE_*), then the fields. */
