@@ -15,6 +15,7 @@ from cobs import cobs
 
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.protocol.layout import split_payload
 from eyes_of_gui.sim.cfirmware import pure
 
 ROOT = Path(__file__).parents[1]
@@ -77,18 +78,14 @@ def test_the_core_decodes_every_golden_command(entry):
     assert length == len(payload)
     result, *values = pure.decode_command(type_id, payload)
     assert result == pure.DECODE_OK
-    f = entry["fields"]
-    expected = {
-        "HELLO": [f.get("protocol_major"), f.get("protocol_minor"),
-                  len(f.get("host_name", "").encode()), 3],
-        "MOVE": [f.get("direction"), f.get("step_cdeg")],
-        "SET_TRACKING": [int(bool(f.get("enabled")))],
-        "SET_PID": [f.get("axis"), f.get("kp_centi"), f.get("ki"), f.get("kd_tenthousandths")],
-        "GET_PID": [f.get("axis")], "GET_PARAM": [f.get("param_id")],
-        "SET_PARAM": [f.get("param_id"), f.get("value")], "GET_PARAM_INFO": [f.get("index")],
-        "PARAM_STORAGE": [f.get("action")],
-    }.get(entry["type"], [])
-    assert values[:len(expected)] == expected
+    expected, offset = [], 0
+    for field, chunk in split_payload(m.COMMAND_TYPES[type_id], payload):
+        if field.ctype == "text":
+            expected += [len(chunk) - 1, offset + 1]  # its count, where its bytes start
+        else:
+            expected.append(int(entry["fields"][field.name]))  # a bool decodes as 0 or 1
+        offset += len(chunk)
+    assert values == expected + [0] * (len(values) - len(expected))
 
 
 def test_commands_cut_short_are_bad_payloads_and_bytes_after_the_layout_are_ignored():

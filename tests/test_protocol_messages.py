@@ -52,8 +52,9 @@ def test_a_1_0_payload_decodes_with_the_1_1_fields_absent_and_encodes_back_to_it
     assert m.HelloReply.decode_payload(hello_reply.encode_payload()).command_seq is None
 
 
-def test_samples_cover_every_registered_type():
-    assert {type(s).TYPE_ID for s in SAMPLES} == set(m.MESSAGE_TYPES)
+def test_every_type_id_has_its_message_class():
+    """A type's own round trip is its golden frame's (tests/test_protocol_golden.py requires
+    one per type); the samples here add edge values."""
     assert set(m.MESSAGE_TYPES) == {int(t) for t in m.MessageType}
 
 
