@@ -138,6 +138,9 @@ def test_commands_and_replies():
     assert m.Ping.REPLY_TYPE is None
     assert all(t < 0x80 for t in m.COMMAND_TYPES)
     assert all(issubclass(c, m.Command) for c in m.COMMAND_TYPES.values())
+    # every command, also one declared after COMMAND_TYPES was built
+    assert set(m.COMMAND_TYPES.values()) == {
+        c for c in m.MESSAGE_TYPES.values() if issubclass(c, m.Command)}
 
 
 def test_the_emulated_gimbal_takes_the_protocols_pid_limits():

@@ -76,15 +76,15 @@ def test_a_declaration_the_c_code_cannot_hold_is_refused_in_one_line(tmp_path):
     assert result.stderr.strip() == "gen_wire.py: GET_PARAM.when: codec.h reads no uint64_t"
 
 
-NEW_COMMAND = '''
-
-@message(MessageType.SET_LED, since=1)
+NEW_COMMAND = '''@message(MessageType.SET_LED, since=1)
 class SetLed(Command):
     """Set the status LED."""
 
     level: int = wire("u8", "brightness, 0..255")
     label: str = wire("text", "what the LED means now")
     blink_ms: int = wire("u16", "blink period, 0 for steady", "ms")
+
+
 '''
 
 
@@ -94,8 +94,7 @@ def test_a_command_declared_only_in_python_is_decoded_by_the_generated_c(tmp_pat
     protocol = _copy_declarations(tmp_path)
     _edit(protocol / "codes.py", "    PARAM_STORAGE = 0x0E\n",
           "    PARAM_STORAGE = 0x0E\n    SET_LED = 0x0F\n")
-    with (protocol / "messages.py").open("a", encoding="utf-8") as out:
-        out.write(NEW_COMMAND)
+    _edit(protocol / "messages.py", "COMMAND_TYPES: dict", NEW_COMMAND + "COMMAND_TYPES: dict")
     generated = tmp_path / "firmware"
     result = _run("--declarations", protocol.parents[1], "--output", generated)
     assert result.returncode == 0, result.stderr
