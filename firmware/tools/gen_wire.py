@@ -27,7 +27,8 @@ encoder of at most ``MAX_ARGUMENTS`` fields takes them as arguments, a larger on
 sender's own version (``EYES_PROTOCOL_MAJOR`` and ``minor``). Enum prefixes are
 ``ENUM_PREFIXES`` (a new enum: ``EYES_`` and its name in capitals).
 
-``python3 firmware/tools/gen_wire.py`` rewrites the files; ``--check`` exits 1 when a committed
+``.venv/bin/python firmware/tools/gen_wire.py`` rewrites the files (it imports the declarations,
+so it runs with the project's Python); ``--check`` exits 1 when a committed
 file differs from what it would write (``tests/test_wire_generator.py`` runs it in CI);
 ``--declarations SRC`` reads the declarations from another ``src`` directory, ``--output DIR``
 writes (or checks) the files under another firmware directory.
@@ -45,7 +46,7 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 from string import Template
 from types import ModuleType
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 ROOT = Path(__file__).resolve().parents[2]
 FIRMWARE = ROOT / "firmware"
@@ -199,9 +200,9 @@ def _summary(cls: type) -> str:
     return _comment((cls.__doc__ or "").strip().split("\n\n")[0])
 
 
-def _field(field: object) -> CField:
+def _field(field: Any) -> CField:
     """The CField of a ``wire.Field``."""
-    ctype: str = field.ctype  # type: ignore[attr-defined]
+    ctype: str = field.ctype
     match = re.fullmatch(r"(\w+)\[(\d+|H\*W)\]", ctype)
     base, count, image = ctype, 0, ""
     if match:
@@ -211,19 +212,19 @@ def _field(field: object) -> CField:
         else:
             image = match.group(2)
     if base != "text" and base not in SIZES:
-        raise GenerationError(f"field {field.name}: no C type for {ctype}")  # type: ignore[attr-defined]
-    unit = field.unit  # type: ignore[attr-defined]
-    comment = field.meaning + (f" [{unit}]" if unit else "")  # type: ignore[attr-defined]
-    since = field.since  # type: ignore[attr-defined]
+        raise GenerationError(f"field {field.name}: no C type for {ctype}")
+    unit = field.unit
+    comment = field.meaning + (f" [{unit}]" if unit else "")
+    since = field.since
     if since:
         comment += f"; from 1.{since}, left out for an older peer"
-    return CField(field.name, base, count, image, field.code == "?", since,  # type: ignore[attr-defined]
+    return CField(field.name, base, count, image, field.code == "?", since,
                   _comment(comment))
 
 
-def _message(cls: type, type_name: str, replies: set[type]) -> CMessage:
+def _message(cls: Any, type_name: str, replies: set[type]) -> CMessage:
     wire_order: list[Item] = []
-    for field in cls.LAYOUT:  # type: ignore[attr-defined]
+    for field in cls.LAYOUT:
         item = _field(field)
         if "." not in item.name:
             wire_order.append(item)
@@ -248,8 +249,8 @@ def _message(cls: type, type_name: str, replies: set[type]) -> CMessage:
     else:  # a codec of its own (STEREO_FRAME): its LAYOUT is the order
         members = list(wire_order)
     members = [m for m in members if m.name not in OWN_VERSION]
-    return CMessage(type_name, cls.TYPE_ID, _summary(cls),  # type: ignore[attr-defined]
-                    cls.SINCE, tuple(wire_order), tuple(members), cls in replies)  # type: ignore[attr-defined]
+    return CMessage(type_name, cls.TYPE_ID, _summary(cls),
+                    cls.SINCE, tuple(wire_order), tuple(members), cls in replies)
 
 
 def model(d: Declarations) -> tuple[list[CMessage], list[CMessage]]:
