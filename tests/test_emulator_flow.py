@@ -1,4 +1,4 @@
-"""The firmware's flow: pipelined during readout, identical to a pixel-by-pixel computation."""
+"""The device's flow: pipelined during readout, identical to a pixel-by-pixel computation."""
 
 from __future__ import annotations
 
@@ -33,7 +33,8 @@ def test_the_reported_flow_equals_a_pixel_by_pixel_computation_of_the_same_frame
         frame = emu.firmware.last_frame
         assert report is not None and frame is not None and report.frame_id == frame.frame_id
         for side, sensor in enumerate((frame.left, frame.right)):
-            reference = emu.firmware.references[side]
+            reference, _pushed, _sums = emu.firmware.flow_state(side)
+            assert reference is not None
             one_by_one = StreamingFlow(reference)
             for value in sensor.pixels.ravel().tolist():
                 one_by_one.push(value)
@@ -61,14 +62,16 @@ def test_the_sums_grow_while_the_frame_is_read():
     assert emu.firmware.frame_start_ns == start
     for pixels in (10, 37, 38, 200, 323):
         emu.advance_to(start + emu.timing.pixel_read_offset_ns(pixels - 1))
-        streams = emu.firmware.streams
-        assert streams is not None
-        assert all(s.pixels_read == pixels for s in streams)
+        emu.firmware.poll(emu.t_ns)  # the board's main loop reads what has arrived
+        states = [emu.firmware.flow_state(side) for side in (0, 1)]
+        assert all(reference is not None and pushed == pixels
+                   for reference, pushed, _sums in states)
         # Fig. 6: no neighbourhood is complete before the 38th pixel (index 37) arrives.
-        if pixels <= streams[0].pixels_before_first_sum:
-            assert streams[0].partial_sums_done == 0
+        first_sum_at = StreamingFlow(states[0][0]).pixels_before_first_sum
+        if pixels <= first_sum_at:
+            assert states[0][2] == 0
         else:
-            assert streams[0].partial_sums_done > 0
+            assert states[0][2] > 0
 
 
 def test_each_pixel_is_taken_when_it_is_read():

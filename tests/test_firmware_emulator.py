@@ -1,6 +1,6 @@
-"""The emulator runs the C core: ``emulator://?firmware=c`` and ``eyes-of-emulator --firmware c``
-through the same transports, Link and conformance tester as the model; a machine without a C
-compiler gets one line saying what to install."""
+"""The emulator is the C core: ``emulator://`` and ``eyes-of-emulator`` through the transports,
+the Link and the conformance tester; a machine without a C compiler gets one line saying what
+to install."""
 
 from __future__ import annotations
 
@@ -24,16 +24,15 @@ from eyes_of_gui.sim.core import Emulator
 pytestmark = pytest.mark.usefixtures("c_core")
 
 
-def test_the_url_option_picks_the_c_core():
-    emu = Emulator(EmulatorConfig.from_query("seed=1&firmware=c"))
+def test_the_emulator_runs_the_c_core_and_has_no_other_firmware():
+    emu = Emulator(EmulatorConfig.from_query("seed=1"))
     assert isinstance(emu.firmware, CFirmware)
-    assert EmulatorConfig.from_query("firmware=c").to_query() == "firmware=c"
     with pytest.raises(ValueError, match="firmware"):
-        EmulatorConfig.from_query("firmware=rust")
+        EmulatorConfig.from_query("firmware=c")
 
 
 def test_a_link_handshakes_and_commands_the_c_core():
-    link = Link("emulator://?seed=2&speed=max&firmware=c", on_message=lambda message: None)
+    link = Link("emulator://?seed=2&speed=max", on_message=lambda message: None)
     try:
         device = link.open()
         assert device is not None and device.firmware_version.endswith("(C core)")
@@ -46,9 +45,9 @@ def test_a_link_handshakes_and_commands_the_c_core():
 
 
 def test_the_conformance_tester_passes_the_c_core():
-    port = open_transport("emulator://?seed=1&speed=max&firmware=c")
+    port = open_transport("emulator://?seed=1&speed=max")
     try:
-        report = run(port, name="emulator://?firmware=c")
+        report = run(port, name="emulator://")
     finally:
         port.close()
     assert not [r.rule_id for r in report.results if r.outcome == FAIL]
@@ -56,7 +55,7 @@ def test_the_conformance_tester_passes_the_c_core():
 
 
 def test_the_c_core_streams_through_the_emulator_core():
-    emu = Emulator(EmulatorConfig.from_query("seed=3&firmware=c&mode=tracking&scene=walker"))
+    emu = Emulator(EmulatorConfig.from_query("seed=3&mode=tracking&scene=walker"))
     emu.step(2.0)
     decoded = framing.StreamDecoder(max_payload=4096).feed(emu.read())
     kinds = {type(d.message) for d in decoded}
@@ -68,14 +67,14 @@ def test_the_c_core_streams_through_the_emulator_core():
 
 def test_too_large_a_sensor_for_the_build_is_one_line():
     with pytest.raises(library.FirmwareUnavailableError, match="built for sensors up to"):
-        Emulator(EmulatorConfig.from_query("timing=fast&width=100&height=100&fps=20&firmware=c"))
+        Emulator(EmulatorConfig.from_query("timing=fast&width=100&height=100&fps=20"))
 
 
-def test_without_a_c_compiler_firmware_c_says_what_to_install(tmp_path):
+def test_without_a_c_compiler_the_emulator_says_what_to_install(tmp_path):
     """A fresh process whose PATH has no compiler or make: open_transport fails in one line."""
     code = ("from eyes_of_gui.protocol.transports import open_transport\n"
             "try:\n"
-            "    open_transport('emulator://?firmware=c')\n"
+            "    open_transport('emulator://')\n"
             "except Exception as exc:\n"
             "    print(type(exc).__name__, exc)\n")
     env = {k: v for k, v in os.environ.items() if k not in ("CC", library.LIBRARY_ENV)}
@@ -89,9 +88,9 @@ def test_without_a_c_compiler_firmware_c_says_what_to_install(tmp_path):
 
 
 def test_the_emulator_command_line_serves_the_c_core():
-    """eyes-of-emulator --firmware c --tcp: a socket:// client gets the C core's HELLO_REPLY."""
+    """eyes-of-emulator --tcp: a socket:// client gets the C core's HELLO_REPLY."""
     with subprocess.Popen(
-            [sys.executable, "-m", "eyes_of_gui.sim", "--firmware", "c", "--tcp", "127.0.0.1:0"],
+            [sys.executable, "-m", "eyes_of_gui.sim", "--tcp", "127.0.0.1:0"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as process:
         try:
             url = process.stdout.readline().strip()

@@ -1,6 +1,7 @@
-"""The C core's flow, bit for bit against the model: estimate_flow_fixed and StreamingFlow on
-thousands of random and degenerate frames pushed pixel by pixel, the refined method against
-refine_pair, the stereo fusion, and the attitude quaternion's binary32 values."""
+"""The C core's flow, bit for bit against eyes_of_gui.flow: estimate_flow_fixed and StreamingFlow
+on thousands of random and degenerate frames pushed pixel by pixel, the shifted integer method,
+the refined method against refine_pair, the stereo fusion, and the attitude quaternion's
+binary32 values."""
 
 from __future__ import annotations
 
@@ -11,11 +12,10 @@ import numpy as np
 import pytest
 
 from eyes_of_gui.flow import StreamingFlow, degeneracy, estimate_flow_fixed
+from eyes_of_gui.flow.fixed import estimate_flow_fixed_shifted, round_half_away
 from eyes_of_gui.flow.refined import refine_pair
 from eyes_of_gui.flow.synthetic import make_pairs
 from eyes_of_gui.sim.cfirmware import pure
-from eyes_of_gui.sim.firmware.flow_pipeline import shifted_fixed_flow
-from eyes_of_gui.sim.firmware.units import round_half_away
 from eyes_of_gui.sim.imu import euler_to_quaternion
 
 pytestmark = pytest.mark.usefixtures("c_core")
@@ -98,20 +98,20 @@ def test_sensor_frames_of_the_platform_match_on_every_dref_and_threshold():
                                                           _code(expected.reason))
 
 
-def test_the_flow_around_a_whole_pixel_shift_is_the_models():
-    """The predictive law's shifted reference (flow_pipeline.shifted_fixed_flow), bit for bit."""
+def test_the_flow_around_a_whole_pixel_shift_is_the_integer_methods():
+    """The predictive law's shifted reference (estimate_flow_fixed_shifted), bit for bit."""
     rng = np.random.default_rng(10)
     pairs = make_pairs(300, seed=12, max_shift_px=3.0)
     for i in range(len(pairs)):
         ref, cur = pairs.references[i], pairs.currents[i]
         for shift in ((0, 0), (int(rng.integers(-3, 4)), int(rng.integers(-3, 4)))):
             dref, k = int(rng.integers(1, 3)), int(rng.choice([0, 10]))
-            expected = shifted_fixed_flow(ref, cur, dref, shift, k)
+            expected = estimate_flow_fixed_shifted(ref, cur, dref, shift, k)
             dx_q, dy_q, code = pure.flow_shifted(ref, cur, dref, shift, k)
             assert (dx_q, dy_q, code == 0) == (expected.dx_q, expected.dy_q, expected.valid)
     for ref, cur, dref, k in _pairs(500, seed=13):
         shift = (int(rng.integers(-3, 4)), int(rng.integers(-3, 4)))
-        expected = shifted_fixed_flow(ref, cur, dref, shift, k)
+        expected = estimate_flow_fixed_shifted(ref, cur, dref, shift, k)
         dx_q, dy_q, code = pure.flow_shifted(ref, cur, dref, shift, k)
         assert (dx_q, dy_q, code == 0) == (expected.dx_q, expected.dy_q, expected.valid)
 
@@ -128,7 +128,7 @@ def test_the_partial_sums_follow_the_readout_schedule_of_fig_6():
     assert pure.flow_streaming(ref, cur, 1).first_sum_at == 37
 
 
-def test_the_refined_method_gives_the_models_doubles():
+def test_the_refined_method_gives_refine_pairs_doubles():
     """Same operations in the same order (numpy's pairwise sums included): equal, not close."""
     pairs = make_pairs(600, seed=8)
     for i in range(len(pairs)):
@@ -167,7 +167,7 @@ def _f32(value: float) -> float:
     return struct.unpack("<f", struct.pack("<f", value))[0]
 
 
-def test_the_attitude_quaternion_is_the_models_binary32():
+def test_the_attitude_quaternion_is_euler_to_quaternions_binary32():
     rng = np.random.default_rng(7)
     angles = rng.uniform(-200, 200, (100_000, 3))
     angles[:1000] = np.round(angles[:1000])  # whole degrees, and exactly 0, 90, 180
@@ -189,6 +189,6 @@ def test_sine_and_cosine_are_within_one_ulp_of_libm():
             assert abs(mine - reference) <= math.ulp(reference)
 
 
-def test_rounding_halves_away_from_zero_like_the_model():
+def test_rounding_halves_away_from_zero_like_lround():
     for value in (0.5, -0.5, 1.5, -1.5, 2.4999999, -2.5000001, 0.0, -0.0, 123456.5, 1e12 + 0.5):
         assert pure.round_half_away(value) == round_half_away(value)

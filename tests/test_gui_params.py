@@ -34,7 +34,7 @@ from eyes_of_gui.protocol.messages import (
     ParamValue,
     SetParam,
 )
-from eyes_of_gui.sim.firmware import identity
+from eyes_of_gui.sim.cfirmware import binding as identity
 
 WAIT_MS = 10_000
 SPEED = ParamId.SPEED_LIMIT_DPS

@@ -1,4 +1,5 @@
-"""The predictive tracking law's integer arithmetic (docs/tracking.md), without the emulator."""
+"""The predictive tracking law's integer arithmetic (docs/tracking.md): the C core's law on a
+state of its own, without the emulator."""
 
 from __future__ import annotations
 
@@ -6,97 +7,95 @@ import numpy as np
 import pytest
 
 from eyes_of_gui.flow import estimate_flow_fixed
+from eyes_of_gui.flow.fixed import estimate_flow_fixed_shifted
 from eyes_of_gui.flow.synthetic import make_pairs
-from eyes_of_gui.sim.firmware.flow_pipeline import shifted_fixed_flow
-from eyes_of_gui.sim.firmware.tracking import (
-    AxisFilter,
-    FrameMeasurement,
-    PredictiveLaw,
-    TrackingGains,
-    method_range_q,
-)
+from eyes_of_gui.sim.cfirmware.pure import FrameMeasurement, PredictiveLaw, TrackingGains
+
+pytestmark = pytest.mark.usefixtures("c_core")
 
 FRAME_US = 211_300
-GAINS = TrackingGains()
+PAPER_RANGE_Q = 256  # the paper's method at dref 1: accurate to 1 px
+
+
+def _gains(**changes: int) -> TrackingGains:
+    return TrackingGains(**changes)
 
 
 def _frame(t_us: int, yaw: int = 0, dx: int = 0, *, valid: bool = True) -> FrameMeasurement:
-    return FrameMeasurement(t_us, 0, 0, yaw, dx, 0, 0, valid, False, method_range_q(1, False))
+    return FrameMeasurement(t_us, 0, 0, yaw, dx, 0, 0, valid, False, PAPER_RANGE_Q)
+
+
+def _yaw_at(law: PredictiveLaw, t_us: int, gains: TrackingGains) -> int:
+    """The yaw filter's bearing extrapolated to ``t_us`` (the set-point less the lead)."""
+    points = law.setpoints(t_us - gains.lead_us, gains)
+    assert points is not None
+    return points[2]
 
 
 def test_the_worked_example_of_docs_tracking_md():
-    axis = AxisFilter()
-    assert axis.update(1000, 105_650, 1000, 950) == 0  # the first measurement: taken as it is
-    assert (axis.bearing_cdeg, axis.rate_cdeg_s) == (1000, 0)
+    gains, law = _gains(), PredictiveLaw()
+    law.measure(_frame(105_650, yaw=1000), gains)  # the first measurement: taken as it is
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s) == (1000, 0)
     # A target moving 20 deg/s: 4226 cdeg one frame on. The rate increment waits.
-    assert axis.update(5226, 105_650 + FRAME_US, 1000, 950) == 4226
-    assert (axis.bearing_cdeg, axis.rate_cdeg_s, axis.pending_cdeg_s) == (5226, 0, 19000)
+    law.measure(_frame(105_650 + FRAME_US, yaw=5226), gains)
+    assert law.yaw.residual_cdeg == 4226
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s, law.yaw.pending_cdeg_s) == (5226, 0, 19000)
     # The next residual confirms it (same sign, at least half): the rate takes it.
-    assert axis.update(9452, 105_650 + 2 * FRAME_US, 1000, 950) == 4226
-    assert (axis.bearing_cdeg, axis.rate_cdeg_s) == (9452, 19000)
-    assert axis.at(105_650 + 2 * FRAME_US + 100_000) == 9452 + 1900
+    law.measure(_frame(105_650 + 2 * FRAME_US, yaw=9452), gains)
+    assert law.yaw.residual_cdeg == 4226
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s) == (9452, 19000)
+    assert _yaw_at(law, 105_650 + 2 * FRAME_US + 100_000, gains) == 9452 + 1900
 
 
 def test_a_step_is_not_taken_for_motion_but_a_ramp_is():
-    step, ramp = AxisFilter(), AxisFilter()
+    gains, step, ramp = _gains(), PredictiveLaw(), PredictiveLaw()
     for k in range(8):
         t = 105_650 + k * FRAME_US
-        step.update(0 if k < 2 else 400, t, 1000, 950)
-        ramp.update(0 if k < 2 else 2000 * (k - 1), t, 1000, 950)
-    assert step.rate_cdeg_s == 0 and step.bearing_cdeg == 400
-    assert ramp.rate_cdeg_s == pytest.approx(2000 * 1_000_000 / FRAME_US, rel=0.02)
-
-
-def test_everything_stays_an_integer():
-    law = PredictiveLaw()
-    for k in range(6):
-        law.measure(_frame(105_650 + k * FRAME_US, yaw=300 * k, dx=37 * k), GAINS)
-    points = law.setpoints(105_650 + 6 * FRAME_US, GAINS)
-    assert points is not None
-    for value in (*[p for p in points if p is not None], law.yaw.bearing_cdeg,
-                  law.yaw.rate_cdeg_s, *law.shift()):
-        assert type(value) is int
+        step.measure(_frame(t, yaw=0 if k < 2 else 400), gains)
+        ramp.measure(_frame(t, yaw=0 if k < 2 else 2000 * (k - 1)), gains)
+    assert step.yaw.rate_cdeg_s == 0 and step.yaw.bearing_cdeg == 400
+    assert ramp.yaw.rate_cdeg_s == pytest.approx(2000 * 1_000_000 / FRAME_US, rel=0.02)
 
 
 def test_the_bearing_is_the_attitude_plus_the_flow_through_the_lens():
     law = PredictiveLaw()
     # Content one pixel to the right of where it was: the target is 5.556 deg to the right.
-    law.measure(_frame(105_650, yaw=1000, dx=256), GAINS)
+    law.measure(_frame(105_650, yaw=1000, dx=256), _gains())
     assert law.yaw.bearing_cdeg == 1000 + 556
 
 
 def test_the_reference_is_renewed_past_the_share_of_the_range_and_the_offset_kept():
-    law = PredictiveLaw()
-    assert not law.measure(_frame(105_650, dx=150), GAINS)
-    assert law.measure(_frame(105_650 + FRAME_US, dx=200), GAINS)  # > 0.75 px
+    gains, law = _gains(), PredictiveLaw()
+    assert not law.measure(_frame(105_650, dx=150), gains)
+    assert law.measure(_frame(105_650 + FRAME_US, dx=200), gains)  # > 0.75 px
     law.rebase(_frame(105_650 + FRAME_US, dx=200))
     assert law.offset_dx_q == 200
     # Measured against the new reference, the same target is still 200/256 px right.
-    law.measure(_frame(105_650 + 2 * FRAME_US, dx=0), GAINS)
+    law.measure(_frame(105_650 + 2 * FRAME_US, dx=0), gains)
     assert law.yaw.bearing_cdeg == 434
 
 
 def test_without_a_flow_it_coasts_then_holds():
-    law = PredictiveLaw()
+    gains, law = _gains(), PredictiveLaw()
     for k in range(4):
-        law.measure(_frame(105_650 + k * FRAME_US, yaw=1000 * k), GAINS)
+        law.measure(_frame(105_650 + k * FRAME_US, yaw=1000 * k), gains)
     rate = law.yaw.rate_cdeg_s
     assert rate > 0
     t = 105_650 + 4 * FRAME_US
-    assert law.measure(_frame(t, valid=False), GAINS)  # renewed where the target should be
+    assert law.measure(_frame(t, valid=False), gains)  # renewed where the target should be
     assert law.yaw.rate_cdeg_s == rate
     for k in (5, 6):
-        law.measure(_frame(105_650 + k * FRAME_US, valid=False), GAINS)
+        law.measure(_frame(105_650 + k * FRAME_US, valid=False), gains)
     assert law.yaw.rate_cdeg_s == 0
     held = law.yaw.bearing_cdeg
-    assert law.setpoints(105_650 + 20 * FRAME_US, GAINS)[2] == held
+    assert law.setpoints(105_650 + 20 * FRAME_US, gains)[2] == held
 
 
 def test_the_shift_follows_the_targets_motion_in_the_image():
-    law = PredictiveLaw()
-    law.measure(_frame(105_650, dx=100), GAINS)
+    gains, law = _gains(), PredictiveLaw()
+    law.measure(_frame(105_650, dx=100), gains)
     assert law.shift() == (0, 0)
-    law.measure(_frame(105_650 + FRAME_US, dx=300), GAINS)
+    law.measure(_frame(105_650 + FRAME_US, dx=300), gains)
     assert law.shift() == (2, 0)  # 300 + 200 expected: 1.95 px
     law.rebase(_frame(105_650 + FRAME_US, dx=300))
     assert law.shift() == (1, 0)  # against the new reference: 0.78 px
@@ -108,9 +107,9 @@ def test_the_shifted_paper_method_is_the_paper_method_at_zero_and_accurate_beyon
     for ref, cur, (sx, sy) in zip(pairs.references, pairs.currents, pairs.shifts_px,
                                   strict=True):
         fixed = estimate_flow_fixed(ref, cur, 1)
-        same = shifted_fixed_flow(ref, cur, 1, (0, 0), 10)
+        same = estimate_flow_fixed_shifted(ref, cur, 1, (0, 0), 10)
         assert (same.dx_q, same.dy_q, same.valid) == (fixed.dx_q, fixed.dy_q, fixed.valid)
-        moved = shifted_fixed_flow(ref, cur, 1, (round(sx), round(sy)), 10)
+        moved = estimate_flow_fixed_shifted(ref, cur, 1, (round(sx), round(sy)), 10)
         if fixed.valid and moved.valid and np.hypot(sx, sy) > 1.5:
             plain.append(np.hypot(fixed.dx_q / 256 - sx, fixed.dy_q / 256 - sy))
             shifted.append(np.hypot(moved.dx_q / 256 - sx, moved.dy_q / 256 - sy))

@@ -6,7 +6,8 @@ Flow: frame pairs (random, smoothed and shifted, degenerate: flat, zeros, satura
 stripes, a checkerboard) with dref 1 and 2 and aperture k 10 and 0, and what
 ``eyes_of_gui.flow.estimate_flow_fixed`` makes of each. Frames: every golden frame of
 tests/data/golden.json, the bytes the host's encoder wrote. The M4 build compiles the header
-into its test program, so the target's results are compared with the Python model's.
+into its test program, so the target's results are compared with eyes_of_gui.flow's and the
+spec's golden bytes.
 """
 
 from __future__ import annotations

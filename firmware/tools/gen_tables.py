@@ -2,7 +2,7 @@
 """Writes the firmware core's generated tables from their one source of truth.
 
 - ``core/src/params_table.h``: the parameter list of ``eyes_of_gui.protocol.params.PARAMS``
-  (id, kind, range, default, name, unit, description), so that the C core and the Python model
+  (id, kind, range, default, name, unit, description), so that the C core and the protocol package
   describe the same parameters (``docs/protocol.md`` section 12);
 - ``core/src/crc32_tables.h``: the CRC-32 (zlib) lookup tables, 1 table for the byte-wise
   variant and 4 for slice-by-4.

@@ -3,11 +3,11 @@
  * Setpoints reach the STorM32 through its RC inputs on the next 50 Hz PWM frame (the
  * predictive law's, tracking.c, on every frame); the core clamps them to the angle limits
  * (GIMBAL_LIMIT while the last one sent was clamped). The paper's law (TRACKING, fused flow
- * valid; sim/firmware/control.py): the new pitch/yaw setpoint is the IMU attitude at
+ * valid; docs/tracking.md): the new pitch/yaw setpoint is the IMU attitude at
  * mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused flow at the lens model's pixel
  * angle LENS_FOV_CDEG / width. Content moved right (+dx) turns the platform right (+yaw), content
- * moved down (+dy) tilts it down. Integer arithmetic except where the model keeps degrees in
- * doubles (the setpoints it hands the gimbal). */
+ * moved down (+dy) tilts it down. Integer arithmetic except for the degrees in doubles of the
+ * setpoints handed to the gimbal. */
 #include "eyes/emath.h"
 #include "internal.h"
 

@@ -190,7 +190,7 @@ static void track_rc_frame(eyes_core *core, uint64_t t_ns)
 void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
 {
     core->params[index] = value;
-    /* The settings the STorM32 applies itself (apply_gimbal_param in the model). */
+    /* The settings the STorM32 applies itself (the STorM32's own parameters). */
     switch (eyes_params[index].id) {
     case EYES_P_TRACK_CONTROL:
         /* a law switched to starts from what it measures next */

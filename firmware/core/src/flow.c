@@ -131,7 +131,7 @@ static int32_t saturate32(int64_t v)
     return (int32_t)v;
 }
 
-/* check_fixed_range of the model: n span^2 < 2^31 and 4 dref 256 (n span^2)^2 < 2^63. */
+/* eyes_of_gui.flow.fixed.check_fixed_range: n span^2 < 2^31 and 4 dref 256 (n span^2)^2 < 2^63. */
 static int range_ok(unsigned span, uint64_t n_window, unsigned dref)
 {
     uint64_t term = n_window * span * span;

@@ -1,4 +1,4 @@
-/* The predictive tracking law, step for step as sim/firmware/tracking.py (docs/tracking.md). */
+/* The predictive tracking law (docs/tracking.md). */
 #include "eyes/tracking.h"
 
 #include <string.h>

@@ -4,6 +4,7 @@
 #include "eyes/emath.h"
 #include "eyes/messages.h"
 #include "eyes/protocol.h"
+#include "internal.h"
 
 /* ---------------------------------------------------------------- the port interface */
 
@@ -152,6 +153,12 @@ void host_handle_events(host_instance *h, uint64_t t_ns)
     eyes_handle_events(&h->core, t_ns);
 }
 
+void host_poll(host_instance *h, uint64_t t_ns)
+{
+    h->port.now_ns = t_ns;
+    eyes_poll(&h->core);
+}
+
 void host_receive(host_instance *h, uint64_t t_ns, const uint8_t *data, size_t length)
 {
     h->port.now_ns = t_ns;
@@ -257,6 +264,30 @@ int64_t host_inspect(const host_instance *h, int what)
 int32_t host_param(const host_instance *h, unsigned id)
 {
     return eyes_param(&h->core, id);
+}
+
+int host_set_param(host_instance *h, unsigned id, int32_t value)
+{
+    int index = eyes_param_index(id);
+    if (index < 0 || value < eyes_params[index].minimum || value > eyes_params[index].maximum) {
+        return -1;
+    }
+    eyes_set_param(&h->core, (unsigned)index, value);
+    return 0;
+}
+
+size_t host_flow_state(const host_instance *h, unsigned sensor, uint8_t *reference,
+                       uint32_t out[2])
+{
+    const eyes_flow *f = &h->core.flow[sensor];
+    out[0] = f->pixels_read;
+    out[1] = f->sums_done;
+    if (!h->core.has_reference) {
+        return 0;
+    }
+    size_t count = (size_t)h->core.config.width * h->core.config.height;
+    memcpy(reference, f->f0, count);
+    return count;
 }
 
 size_t host_last_flow(const host_instance *h, uint8_t *out)

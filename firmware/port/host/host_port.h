@@ -57,6 +57,8 @@ void host_init(host_instance *h, const host_callbacks *callbacks, const eyes_con
 uint64_t host_next_event_ns(const host_instance *h);
 uint64_t host_gimbal_horizon_ns(const host_instance *h);
 void host_handle_events(host_instance *h, uint64_t t_ns);
+/* The board's main loop once at t_ns (eyes_poll): what is due, and the pixels latched by then. */
+void host_poll(host_instance *h, uint64_t t_ns);
 void host_receive(host_instance *h, uint64_t t_ns, const uint8_t *data, size_t length);
 void host_set_sensor_dead(host_instance *h, unsigned sensor, int dead);
 void host_check_sensors(host_instance *h, uint64_t t_ns);
@@ -79,6 +81,12 @@ enum {
 };
 int64_t host_inspect(const host_instance *h, int what);
 int32_t host_param(const host_instance *h, unsigned id);
+/* Set parameter `id` as SET_PARAM does (0), or -1 for an unknown id or a value out of range. */
+int host_set_param(host_instance *h, unsigned id, int32_t value);
+/* Sensor `sensor`'s flow accumulator: pixels pushed and partial sums done into out; its
+ * reference frame (width x height bytes) into `reference`, and that size, or 0 without one. */
+size_t host_flow_state(const host_instance *h, unsigned sensor, uint8_t *reference,
+                       uint32_t out[2]);
 /* The last FLOW report's payload (57 bytes), 0 when there was none. */
 size_t host_last_flow(const host_instance *h, uint8_t *out);
 

@@ -4,7 +4,7 @@
  *    decoder and back through eyes_frame_finish: the same bytes the host's encoder wrote;
  * 2. the flow of every vector pair (generated from eyes_of_gui.flow.estimate_flow_fixed by
  *    firmware/tools/gen_m4_vectors.py), pushed pixel by pixel as the readout delivers them and
- *    solved, and in one call: bit for bit the Python model's;
+ *    solved, and in one call: bit for bit eyes_of_gui.flow's integer method;
  * 3. instruction counts of one pixel push, one solve and one refined solve (double precision,
  *    in software on the M4F's single-precision FPU), from SysTick under QEMU's -icount
  *    (one instruction per virtual ns; SysTick counts the 25 MHz system clock, so one tick is

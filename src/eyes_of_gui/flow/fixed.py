@@ -13,6 +13,7 @@ keep them within int32/int64. Runs on the caller's thread; pure functions.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,8 +27,10 @@ __all__ = [
     "FixedFlow",
     "check_fixed_range",
     "estimate_flow_fixed",
+    "estimate_flow_fixed_shifted",
     "fixed_from_coefficients",
     "round_divide",
+    "round_half_away",
 ]
 
 FIXED_SHIFT = 8
@@ -76,6 +79,11 @@ def round_divide(numerator: int, denominator: int) -> int:
     if numerator >= 0:
         return (numerator + half) // denominator
     return -((half - numerator) // denominator)
+
+
+def round_half_away(value: float) -> int:
+    """``value`` rounded to the nearest integer, halves away from zero (C's ``lround``)."""
+    return math.floor(abs(value) + 0.5) * (1 if value >= 0 else -1)
 
 
 def check_fixed_range(span: int, n_window: int, dref: int) -> None:
@@ -141,3 +149,43 @@ def estimate_flow_fixed(reference: np.ndarray, current: np.ndarray, dref: int = 
         current_flat=bool(cur_window.min() == cur_window.max()),
         aperture_k=aperture_k,
     )
+
+
+def estimate_flow_fixed_shifted(reference: np.ndarray, current: np.ndarray, dref: int,
+                                shift: tuple[int, int], aperture_k: int) -> FixedFlow:
+    """The paper's method in integers with the reference read ``shift = (kx, ky)`` whole pixels
+    displaced (what the predictive tracking law measures around); the result (1/256 px) is the
+    shift plus the remainder it measures.
+
+    For each window centre ``(r, c)`` of the current frame the reference pixel is ``(r - ky,
+    c - kx)``: ``A..E`` are the sums of eqs. 10-14 with ``f0`` that displaced reference, over
+    the centres whose displaced reference neighbourhood and current pixel lie in the frames
+    (the 16x16 window, less ``|kx|`` columns and ``|ky|`` rows). ``(0, 0)`` gives exactly
+    ``estimate_flow_fixed``. Integers only (int64 sums), as a C port does it with index offsets.
+    """
+    kx, ky = shift
+    height, width = reference.shape
+    ref = reference.astype(np.int64)
+    cur = current.astype(np.int64)
+    rows = range(max(dref + ky, 0), min(height - dref + ky, height))
+    cols = range(max(dref + kx, 0), min(width - dref + kx, width))
+    if len(rows) < 1 or len(cols) < 1:
+        return FixedFlow(0, 0, False, "shift leaves no window", 0, 0, 0, 0, 0, 0)
+    r0, r1, c0, c1 = rows.start, rows.stop, cols.start, cols.stop
+    centre = ref[r0 - ky:r1 - ky, c0 - kx:c1 - kx]
+    gx = ref[r0 - ky:r1 - ky, c0 - kx - dref:c1 - kx - dref] - ref[
+        r0 - ky:r1 - ky, c0 - kx + dref:c1 - kx + dref]
+    gy = ref[r0 - ky - dref:r1 - ky - dref, c0 - kx:c1 - kx] - ref[
+        r0 - ky + dref:r1 - ky + dref, c0 - kx:c1 - kx]
+    window = cur[r0:r1, c0:c1]
+    dt = window - centre
+    span = max(int(ref.max()), int(window.max())) - min(int(ref.min()), int(window.min()))
+    check_fixed_range(span, window.size, dref)
+    solved = fixed_from_coefficients(
+        int(np.sum(gx * gx)), int(np.sum(gx * gy)), int(np.sum(dt * gx)),
+        int(np.sum(gy * gy)), int(np.sum(dt * gy)), dref=dref,
+        current_flat=bool(window.min() == window.max()), aperture_k=aperture_k)
+    if not solved.valid:
+        return solved
+    return FixedFlow(solved.dx_q + kx * FIXED_SCALE, solved.dy_q + ky * FIXED_SCALE, True, None,
+                     solved.a, solved.b, solved.c, solved.d, solved.e, solved.det)

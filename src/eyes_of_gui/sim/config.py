@@ -83,8 +83,6 @@ class FaultConfig:
 
 
 PROTOCOL_VERSIONS = ("1.1", "1.0")
-FIRMWARES = ("python", "c")
-"""``firmware``: the Python model (sim/firmware) or the C core of firmware/ (sim/cfirmware)."""
 
 
 @dataclass(frozen=True)
@@ -107,8 +105,6 @@ class EmulatorConfig:
     """The protocol version the firmware answers as: "1.1", or "1.0" as an older board."""
     flash: str | None = None
     """File that keeps the parameter flash across runs (None: in memory)."""
-    firmware: str = "python"
-    """Which firmware runs the device: "python" (the model) or "c" (the C core)."""
 
     @property
     def protocol_minor(self) -> int:
@@ -329,9 +325,6 @@ OPTIONS: tuple[Option, ...] = (
     Option("flash", _optional(str), ("flash",),
            "file that keeps what PARAM_STORAGE STORE writes across runs (default: in memory)",
            "FILE"),
-    Option("firmware", _choice(FIRMWARES), ("firmware",),
-           "the device's firmware: python (the model) or c (the C core of firmware/, built "
-           "with the system C compiler)", "python|c"),
     Option("speed", _speed, ("speed",),
            "device seconds per wall-clock second for real-time hosts; max: as fast as read",
            "X|max"),

@@ -17,11 +17,11 @@ import logging
 import numpy as np
 
 from eyes_of_gui.protocol import messages as m
-from eyes_of_gui.sim.cfirmware import firmware_class
+from eyes_of_gui.sim.cfirmware.binding import CFirmware
 from eyes_of_gui.sim.config import EmulatorConfig
-from eyes_of_gui.sim.firmware.storage import ParameterFlash
 from eyes_of_gui.sim.gimbal import Gimbal, GimbalAxis
 from eyes_of_gui.sim.imu import Mpu6050
+from eyes_of_gui.sim.parameter_flash import ParameterFlash
 from eyes_of_gui.sim.scene import build_scene
 from eyes_of_gui.sim.timing import FsmState
 from eyes_of_gui.sim.uart import Uart
@@ -48,7 +48,7 @@ class Emulator:
             # A walk that starts off to one side: the platform starts looking at the person.
             self.gimbal.place(GimbalAxis.YAW, target.trajectory.initial_az_deg())
         self.uart = Uart(self.config.baud, self.config.faults, wire_rng)
-        self.firmware = firmware_class(self.config.firmware)(
+        self.firmware = CFirmware(
             timing=self.timing, scene=self.scene, gimbal=self.gimbal, imu=self.imu,
             uart=self.uart, sensor_rngs=(left_rng, right_rng), power_on_mode=self.config.mode,
             protocol_minor=self.config.protocol_minor, flash=ParameterFlash(self.config.flash),

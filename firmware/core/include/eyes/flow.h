@@ -74,7 +74,7 @@ void eyes_flow_fixed(eyes_flow *work, const uint8_t *reference, const uint8_t *c
                      eyes_flow_result *out);
 
 /* The paper's method with the reference read (kx, ky) whole pixels displaced, from whole
- * frames (sim/firmware/flow_pipeline.py shifted_fixed_flow): each window centre (r, c) of the
+ * frames (eyes_of_gui.flow.fixed.estimate_flow_fixed_shifted): each window centre (r, c) of the
  * current frame is compared with reference pixel (r - ky, c - kx), over the centres whose
  * displaced neighbourhood lies in the frame; the result is the shift plus the remainder
  * measured (1/256 px). (0, 0) gives the unshifted sums. */

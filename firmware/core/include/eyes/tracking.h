@@ -1,4 +1,4 @@
-/* The predictive tracking law (TRACK_CONTROL = 1), in integers: sim/firmware/tracking.py.
+/* The predictive tracking law (TRACK_CONTROL = 1), in integers (docs/tracking.md).
  *
  * Per axis the target's bearing is measured once per frame at its exposure time (the attitude
  * then plus the target's image offset through the lens model), an alpha-beta filter with

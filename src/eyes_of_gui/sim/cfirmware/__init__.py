@@ -1,27 +1,7 @@
-"""The C firmware core (``firmware/``) in place of the Python model: ``emulator://?firmware=c``.
+"""The device's firmware in the emulator: the C core of ``firmware/`` through its host port.
 
-``firmware_class(name)`` is what ``sim.core.Emulator`` builds its firmware from: the Python
-model (``sim.firmware.Firmware``) for ``"python"``, ``CFirmware`` (the C core through the host
-port, ``binding``) for ``"c"``; the library is built and loaded on first use (``library``),
-and a machine without a C compiler gets a one-line ``FirmwareUnavailableError`` (a
-``ValueError``) saying what to install. Imports nothing of the C side until asked for it.
+``binding.CFirmware`` is the device ``sim.core.Emulator`` runs; ``library`` builds and loads
+the core's host library on first use (a machine without a C compiler gets a one-line
+``FirmwareUnavailableError``, a ``ValueError`` saying what to install); ``pure`` calls the
+core's pure functions (codec, flow, fusion, tracking law) for the tests and benchmarks.
 """
-
-from __future__ import annotations
-
-from eyes_of_gui.sim.config import FIRMWARES
-from eyes_of_gui.sim.firmware import Firmware
-
-
-def firmware_class(name: str) -> type:
-    """The firmware class for ``name`` (one of ``FIRMWARES``)."""
-    if name == "c":
-        from eyes_of_gui.sim.cfirmware.binding import CFirmware  # noqa: PLC0415
-
-        return CFirmware
-    if name != "python":
-        raise ValueError(f"firmware must be one of {', '.join(FIRMWARES)}, got {name!r}")
-    return Firmware
-
-
-__all__ = ["FIRMWARES", "firmware_class"]

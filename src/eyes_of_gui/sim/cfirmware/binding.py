@@ -1,14 +1,13 @@
-"""``CFirmware``: the emulator's firmware replaced by the C core, through the host port.
+"""``CFirmware``: the emulated device's firmware, which is the C core, through the host port.
 
-Same interface as ``sim.firmware.Firmware`` (what ``sim.core.Emulator``, the pacing and the
-experiments use: ``next_event_ns``, ``gimbal_horizon_ns``, ``handle_events``, ``receive``,
-``fail_sensor``, the inspection properties), but everything the firmware decides, the C core
-decides: modes, commands and their answers, parameters and the flash record, the pipelined
-flow, the tracking law, the telemetry's bytes. What stays in Python is the physical world the
-port functions reach: the sensors' pixels (``Readout``: optics, exposure, noise), the gimbal
-and its IMU, the UART's wire and the parameter flash's medium (``ParameterFlash``, so a
-``flash`` file works with either firmware). Callbacks that raise are re-raised here after the C
-call returns. Runs on the thread that drives the emulator core.
+What ``sim.core.Emulator``, the pacing and the experiments use (``next_event_ns``,
+``gimbal_horizon_ns``, ``handle_events``, ``receive``, ``fail_sensor``, the inspection
+properties). Everything the firmware decides, the C core decides: modes, commands and their
+answers, parameters and the flash record, the pipelined flow, the tracking law, the telemetry's
+bytes. What stays in Python is the physical world the port functions reach: the sensors'
+pixels (``Readout``: optics, exposure, noise), the gimbal and its IMU, the UART's wire and the
+parameter flash's medium (``ParameterFlash``). Callbacks that raise are re-raised here after
+the C call returns. Runs on the thread that drives the emulator core.
 """
 
 from __future__ import annotations
@@ -25,10 +24,10 @@ from cobs import cobs
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.camera import LEFT_MOUNT, RIGHT_MOUNT, Camera, CameraRig
 from eyes_of_gui.sim.cfirmware import library as lib_
-from eyes_of_gui.sim.firmware.acquisition import Readout
-from eyes_of_gui.sim.firmware.storage import ParameterFlash, StorageError, StoredSettings
 from eyes_of_gui.sim.gimbal import Gimbal, GimbalAxis, PidGains
 from eyes_of_gui.sim.imu import Mpu6050
+from eyes_of_gui.sim.parameter_flash import ParameterFlash, StorageError, StoredSettings
+from eyes_of_gui.sim.readout import Readout
 from eyes_of_gui.sim.scene import Scene
 from eyes_of_gui.sim.sensor import Adns2610
 from eyes_of_gui.sim.timing import FsmState, SensorTiming
@@ -38,6 +37,9 @@ FIRMWARE_VERSION = "eyes-of-firmware 1.1 (C core)"
 DEVICE_NAME = "Eyes OF emulator"
 POWER_ON_MODES = {"idle": 0, "streaming": 1, "flow": 2, "tracking": 3}
 NS_PER_US = 1000
+RC_PERIOD_NS = 20_000_000
+"""The core drives the STorM32's RC inputs with 50 Hz PWM (EYES_RC_PERIOD_NS): set-points
+change on these edges."""
 
 # The flash record of firmware/core/src/storage.c
 FLASH_MAGIC = 0x50464F45
@@ -99,7 +101,7 @@ class CFirmware:
         max_width, max_height, _core_bytes, _dup = lib_.build_info(self.lib)
         if timing.width > max_width or timing.height > max_height:
             raise lib_.FirmwareUnavailableError(
-                f"firmware=c is built for sensors up to {max_width}x{max_height} pixels, not "
+                f"the firmware core is built for sensors up to {max_width}x{max_height}, not "
                 f"{timing.width}x{timing.height} (make -C firmware with larger EYES_MAX_WIDTH "
                 "and EYES_MAX_HEIGHT)")
         self.timing = timing
@@ -257,6 +259,12 @@ class CFirmware:
             error, self._error = self._error, None
             raise error
 
+    def poll(self, t_ns: int) -> None:
+        """One turn of the board's main loop at ``t_ns``: what is due, and the pixels latched
+        by then read into the flow sums (the emulator's events need only ``handle_events``)."""
+        self.t_ns = self._now_ns = t_ns
+        self._call(self.lib.host_poll, t_ns)
+
     def receive(self, t_ns: int, data: bytes) -> None:
         self.t_ns = self._now_ns = t_ns
         self._call(self.lib.host_receive, t_ns, data, len(data))
@@ -268,6 +276,22 @@ class CFirmware:
         self.lib.host_set_sensor_dead(self.instance, side, 1)
         self._now_ns = self.t_ns
         self._call(self.lib.host_check_sensors, self.t_ns)
+
+    def set_param(self, param_id: int, value: int) -> None:
+        """Set a parameter as SET_PARAM does, without a message (an operator's change on the
+        device itself); ``ValueError`` for an unknown id or a value out of its range."""
+        if self.lib.host_set_param(self.instance, param_id, value) != 0:
+            raise ValueError(f"no parameter {param_id} or {value} out of its range")
+
+    def flow_state(self, side: int) -> tuple[np.ndarray | None, int, int]:
+        """Sensor ``side``'s flow accumulator: its reference frame (None without one), the
+        pixels of the current frame pushed into it and the partial sums done (Fig. 6)."""
+        count = self.timing.width * self.timing.height
+        reference = np.zeros(count, dtype=np.uint8)
+        counters = (ctypes.c_uint32 * 2)()
+        size = self.lib.host_flow_state(self.instance, side, reference.ctypes.data, counters)
+        frame = reference.reshape(self.timing.height, self.timing.width) if size else None
+        return frame, int(counters[0]), int(counters[1])
 
     def add_listener(self, listener: Callable[[m.Message], None]) -> None:
         """Also hand every message sent to ``listener``."""

@@ -1,6 +1,7 @@
-"""The C core's pure functions, callable from Python: what the tests and benchmarks compare
-with the Python model (CRC-32, COBS, frames, the command decoder and the stream decoder, the
-message encoders, the flow in its three forms, stereo fusion, the quaternion).
+"""The C core's pure functions, callable from Python: what the tests and benchmarks hold against
+the spec and ``eyes_of_gui.flow`` (CRC-32, COBS, frames, the command decoder and the stream
+decoder, the message encoders, the flow in its three forms, stereo fusion, the quaternion, the
+predictive tracking law).
 
 Thin ``ctypes`` wrappers over ``port/host/host_port.c``'s entry points; numpy frames are
 passed as contiguous ``uint8`` buffers. The functions that keep work space in the library
@@ -189,3 +190,118 @@ def cos(x: float) -> float:
 
 def round_half_away(x: float) -> int:
     return int(_lib().host_round_half_away(x))
+
+
+# ---------------------------------------------------------------- the predictive tracking law
+
+_I64 = ctypes.c_int64
+
+
+class TrackingGains(ctypes.Structure):
+    """``eyes_tracking_gains``: the predictive law's parameters, in their integer units."""
+
+    _fields_ = tuple((name, _I64) for name in (
+        "alpha_permille", "beta_permille", "lead_us", "renew_permille", "roll_permille",
+        "fov_cdeg", "width"))
+
+    def __init__(self, *, alpha_permille: int = 1000, beta_permille: int = 950,
+                 lead_us: int = 75_000, renew_permille: int = 750, roll_permille: int = 100,
+                 fov_cdeg: int = 10_000, width: int = 18) -> None:
+        super().__init__(alpha_permille, beta_permille, lead_us, renew_permille, roll_permille,
+                         fov_cdeg, width)
+
+
+class FrameMeasurement(ctypes.Structure):
+    """``eyes_measurement``: what the law takes from one frame (the attitude at its exposure
+    in cdeg, the fused flow in 1/256 px, the method's accurate range ``range_q``)."""
+
+    _fields_ = (("t_exposure_us", _I64), ("pitch_cdeg", _I64), ("roll_cdeg", _I64),
+                ("yaw_cdeg", _I64), ("fused_dx_q", _I64), ("fused_dy_q", _I64),
+                ("rotation_q", _I64), ("fused_valid", ctypes.c_uint8),
+                ("rotation_valid", ctypes.c_uint8), ("range_q", _I64))
+
+
+class AxisFilter(ctypes.Structure):
+    """``eyes_axis_filter``: one axis's bearing (cdeg) and rate (cdeg/s) at ``t_us``."""
+
+    _fields_ = (("bearing_cdeg", _I64), ("rate_cdeg_s", _I64), ("t_us", _I64),
+                ("pending_cdeg_s", _I64), ("residual_cdeg", _I64), ("ready", ctypes.c_uint8))
+
+
+class _Predictive(ctypes.Structure):
+    _fields_ = (("pitch", AxisFilter), ("yaw", AxisFilter), ("roll", AxisFilter),
+                ("offset_dx_q", _I64), ("offset_dy_q", _I64), ("offset_rotation_q", _I64),
+                ("invalid_frames", ctypes.c_uint32), ("has_position", ctypes.c_uint8),
+                ("position_dx_q", _I64), ("position_dy_q", _I64), ("motion_dx_q", _I64),
+                ("motion_dy_q", _I64), ("has_next_offsets", ctypes.c_uint8),
+                ("next_dx_q", _I64), ("next_dy_q", _I64))
+
+
+_P = ctypes.POINTER
+_TRACKING_SIGNATURES = {
+    "eyes_predictive_reset": (None, (_P(_Predictive),)),
+    "eyes_predictive_measure": (ctypes.c_int, (_P(_Predictive), _P(FrameMeasurement),
+                                               _P(TrackingGains))),
+    "eyes_predictive_rebase": (None, (_P(_Predictive), _P(FrameMeasurement))),
+    "eyes_predictive_shift": (None, (_P(_Predictive), _P(ctypes.c_int), _P(ctypes.c_int))),
+    "eyes_predictive_setpoints": (ctypes.c_int, (_P(_Predictive), _I64, _P(TrackingGains),
+                                                 _P(_I64), _P(_I64), _P(ctypes.c_int),
+                                                 _P(_I64))),
+    "eyes_predictive_image_correction": (None, (_P(_Predictive), _P(FrameMeasurement), _I64,
+                                                _P(TrackingGains), _P(_I64), _P(_I64))),
+}
+
+
+def _tracking_lib() -> ctypes.CDLL:
+    lib = _lib()
+    for name, (restype, argtypes) in _TRACKING_SIGNATURES.items():
+        function = getattr(lib, name)
+        function.restype, function.argtypes = restype, argtypes
+    return lib
+
+
+class PredictiveLaw:
+    """The core's predictive tracking law (``tracking.h``) on a state of its own."""
+
+    def __init__(self) -> None:
+        self._lib = _tracking_lib()
+        self._law = _Predictive()
+        self._lib.eyes_predictive_reset(self._law)
+
+    @property
+    def pitch(self) -> AxisFilter:
+        return self._law.pitch
+
+    @property
+    def yaw(self) -> AxisFilter:
+        return self._law.yaw
+
+    @property
+    def roll(self) -> AxisFilter:
+        return self._law.roll
+
+    @property
+    def offset_dx_q(self) -> int:
+        return int(self._law.offset_dx_q)
+
+    def measure(self, frame: FrameMeasurement, gains: TrackingGains) -> bool:
+        """One frame; True when the reference should be renewed to this frame."""
+        return bool(self._lib.eyes_predictive_measure(self._law, frame, gains))
+
+    def rebase(self, frame: FrameMeasurement) -> None:
+        self._lib.eyes_predictive_rebase(self._law, frame)
+
+    def shift(self) -> tuple[int, int]:
+        kx, ky = ctypes.c_int(), ctypes.c_int()
+        self._lib.eyes_predictive_shift(self._law, kx, ky)
+        return kx.value, ky.value
+
+    def setpoints(self, t_us: int, gains: TrackingGains) -> tuple[int, int | None, int] | None:
+        """(pitch, roll, yaw) set-points in cdeg for an RC frame at ``t_us`` (roll None
+        before a rotation was measured); None before the first measurement."""
+        pitch, roll, yaw, has_roll = _I64(), _I64(), _I64(), ctypes.c_int()
+        if not self._lib.eyes_predictive_setpoints(self._law, t_us, gains, pitch, roll,
+                                                   has_roll, yaw):
+            return None
+        return pitch.value, roll.value if has_roll.value else None, yaw.value
+

@@ -1,12 +1,12 @@
-"""Acquisition: both image sensors read pixel by pixel along the state machine (paper Fig. 5).
+"""The sensors' readout: both image sensors read pixel by pixel along the state machine (Fig. 5).
 
 A frame is TRIGGER FRAME (t3), then REQ READ FRAME / READING FRAME for every pixel; pixel *k*
 is latched at its own instant (``SensorTiming.pixel_read_offset_ns``), so it is rendered with
 the gimbal's orientation and the scene at that time: a platform moving during a frame skews
 the image, as on the hardware. ``read_until`` catches the readout up to a device time and
-hands each run of new pixel values to a sink (the flow pipeline's sums); ``finish`` reads the
-last pixels and returns both sensors' frames with their registers. Runs on the emulator
-core's thread.
+hands each run of new pixel values to a sink (the C core's flow sums, through the host port);
+``finish`` reads the last pixels and returns both sensors' frames with their registers. Runs on
+the emulator core's thread.
 """
 
 from __future__ import annotations

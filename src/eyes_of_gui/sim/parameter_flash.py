@@ -1,4 +1,4 @@
-"""The parameter flash: the parameters and PID gains PARAM_STORAGE STORE keeps over a reboot.
+"""The parameter flash's medium: the parameters and PID gains PARAM_STORAGE STORE keeps.
 
 The STM32 keeps them in its last flash page; the emulator keeps them in memory, or in a JSON
 file given by the ``flash`` option so that they survive the emulator too. The file is written
