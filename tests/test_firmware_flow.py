@@ -10,6 +10,8 @@ import struct
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from eyes_of_gui.flow import StreamingFlow, degeneracy, estimate_flow_fixed
 from eyes_of_gui.flow.fixed import estimate_flow_fixed_shifted, round_half_away
@@ -96,6 +98,53 @@ def test_sensor_frames_of_the_platform_match_on_every_dref_and_threshold():
                 got = pure.flow_streaming(ref, cur, dref, k)
                 assert (got.dx_q, got.dy_q, got.code) == (expected.dx_q, expected.dy_q,
                                                           _code(expected.reason))
+
+
+FLAT = np.full((18, 18), 40, np.uint8)
+TEXTURED = np.random.default_rng(0).integers(0, 64, (18, 18)).astype(np.uint8)
+STRIPES = (32 + 20 * np.sin(0.7 * np.mgrid[0:18, 0:18][1])).astype(np.uint8)
+
+
+def _assert_core_is_the_integer_method(ref: np.ndarray, cur: np.ndarray, dref: int,
+                                       k: int = 10) -> None:
+    expected = estimate_flow_fixed(ref, cur, dref, aperture_k=k)
+    got = pure.flow_streaming(ref, cur, dref, k)
+    assert (got.dx_q, got.dy_q, got.code) == (expected.dx_q, expected.dy_q,
+                                              _code(expected.reason)), (ref.shape, dref, k)
+    whole = pure.flow_fixed(ref, cur, dref, k)
+    assert (whole.dx_q, whole.dy_q, whole.a, whole.b, whole.c, whole.d, whole.e, whole.det) == (
+        expected.dx_q, expected.dy_q, expected.a, expected.b, expected.c, expected.d,
+        expected.e, expected.det)
+
+
+@pytest.mark.parametrize(("count", "seed"), [(300, 31), (40, 41), (400, 11)])
+def test_the_flow_tests_ground_truth_pairs_bit_for_bit(count, seed):
+    """The pairs test_flow_fixed, test_flow_streaming and test_flow_paper check the integer
+    method on: the core pushed pixel by pixel and in one call gives the same sums and flow."""
+    pairs = make_pairs(count, seed=seed)
+    for ref, cur in zip(pairs.references, pairs.currents, strict=True):
+        for dref in (1, 2):
+            _assert_core_is_the_integer_method(ref, cur, dref)
+
+
+@pytest.mark.parametrize(("ref", "cur"), [
+    (FLAT, FLAT), (FLAT, TEXTURED), (TEXTURED, FLAT), (STRIPES, np.roll(STRIPES, 1, 1)),
+], ids=["flat", "flat-reference", "flat-current", "stripes"])
+def test_the_flow_tests_degenerate_pairs_have_the_same_reason(ref, cur):
+    for k in (10, 0):
+        _assert_core_is_the_integer_method(ref, cur, 1, k)
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), height=st.integers(3, 24), width=st.integers(3, 24),
+       dref=st.integers(1, 3), top=st.sampled_from([1, 3, 63, 255]))
+def test_random_frames_of_the_flow_tests_bit_for_bit(seed, height, width, dref, top):
+    """test_flow_fixed's random frames, 8-bit ones included, at every dref they allow."""
+    rng = np.random.default_rng(seed)
+    shape = (max(height, 2 * dref + 1), max(width, 2 * dref + 1))
+    ref = rng.integers(0, top + 1, shape).astype(np.uint8)
+    cur = rng.integers(0, top + 1, shape).astype(np.uint8)
+    _assert_core_is_the_integer_method(ref, cur, dref)
 
 
 def test_the_flow_around_a_whole_pixel_shift_is_the_integer_methods():
