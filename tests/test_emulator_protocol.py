@@ -382,6 +382,19 @@ def test_the_parameter_list_describes_every_parameter(host):
     assert host.nak(m.GetParamInfo(len(m.PARAMS))) == m.NakCode.OUT_OF_RANGE
 
 
+def test_several_frames_in_one_read_are_answered_in_arrival_order(host):
+    """PING, a SET_PID two bytes long, PING, an unknown type, in one write: each answered in
+    turn (protocol.md section 7, answer order)."""
+    host.emu.write(raw_frame(int(m.MessageType.PING), b"", 1)
+                   + raw_frame(int(m.MessageType.SET_PID), b"\x00\x01", 2)
+                   + raw_frame(int(m.MessageType.PING), b"", 3) + raw_frame(0x7F, b"", 4))
+    answers = [msg for msg in host.run(0.05) if isinstance(msg, (m.Ack, m.Nak))]
+    assert [(type(a), a.command_seq) for a in answers] == [
+        (m.Ack, 1), (m.Nak, 2), (m.Ack, 3), (m.Nak, 4)]
+    assert [a.code for a in answers if isinstance(a, m.Nak)] == [
+        m.NakCode.BAD_PAYLOAD, m.NakCode.UNKNOWN_COMMAND]
+
+
 def test_store_load_and_defaults_keep_parameters_and_pids(tmp_path):
     flash = tmp_path / "flash.json"
     host = Host(f"seed=1&flash={flash}")
