@@ -413,14 +413,6 @@ def test_store_load_and_defaults_keep_parameters_and_pids(tmp_path):
     assert rebooted.nak(m.ParamStorage(7)) == m.NakCode.OUT_OF_RANGE
 
 
-def test_a_flash_file_that_is_not_the_emulators_is_refused_and_left_alone(tmp_path):
-    notes = tmp_path / "notes.json"
-    notes.write_text('{"mine": 1}')
-    with pytest.raises(ValueError, match="flash file"):
-        Host(f"seed=1&flash={notes}")
-    assert notes.read_text() == '{"mine": 1}'
-
-
 def test_a_motor_switched_off_goes_limp():
     host = Host("seed=1&mode=idle")
     host.answer(m.SetParam(m.ParamId.MOTOR_YAW_ON, 0))

@@ -35,6 +35,8 @@ from eyes_of_gui.protocol.messages import (
     SetParam,
 )
 from eyes_of_gui.sim.cfirmware import binding as identity
+from eyes_of_gui.sim.config import EmulatorConfig
+from eyes_of_gui.sim.core import Emulator
 
 WAIT_MS = 10_000
 SPEED = ParamId.SPEED_LIMIT_DPS
@@ -77,6 +79,11 @@ def _emulator(window):
             return emulator
         port = getattr(port, "_inner", None)
     raise AssertionError("no emulator behind the port")
+
+
+def _rebooted(emulator) -> Emulator:
+    """A device booted from the emulator's flash file: what STORE kept."""
+    return Emulator(EmulatorConfig.from_query(f"seed=1&flash={emulator.config.flash}"))
 
 
 def _click(qtbot, window, button) -> None:
@@ -157,7 +164,7 @@ def test_read_write_store_defaults_and_load_from_flash(qtbot, window):
 
     _click(qtbot, window, panel.store_button)
     assert "Stored the parameters and PID gains" in panel.status_label.text()
-    assert emulator.firmware.flash.stored.params[SPEED] == 55
+    assert _rebooted(emulator).param(SPEED) == 55
 
     _click(qtbot, window, panel.defaults_button)
     assert emulator.param(SPEED) == 40
@@ -200,7 +207,7 @@ def test_the_pid_gains_belong_to_the_set(qtbot, window):
     assert emulator.pid(Axis.PITCH)[0] == 650
     assert "pitch P 6.50" in panel.pid_label.text()
     _click(qtbot, window, panel.store_button)
-    assert emulator.firmware.flash.stored.pids[Axis.PITCH][0] == 650
+    assert _rebooted(emulator).pid(Axis.PITCH)[0] == 650
     qtbot.mouseClick(panel.pid_button, Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: not window.pid.visibleRegion().isEmpty(), timeout=WAIT_MS)
 

@@ -13,8 +13,7 @@ the C call returns. Runs on the thread that drives the emulator core.
 from __future__ import annotations
 
 import ctypes
-import struct
-import zlib
+import logging
 from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
@@ -26,12 +25,14 @@ from eyes_of_gui.sim.camera import LEFT_MOUNT, RIGHT_MOUNT, Camera, CameraRig
 from eyes_of_gui.sim.cfirmware import library as lib_
 from eyes_of_gui.sim.gimbal import Gimbal, GimbalAxis, PidGains
 from eyes_of_gui.sim.imu import Mpu6050
-from eyes_of_gui.sim.parameter_flash import ParameterFlash, StorageError, StoredSettings
+from eyes_of_gui.sim.parameter_flash import ParameterFlash, StorageError
 from eyes_of_gui.sim.readout import Readout
 from eyes_of_gui.sim.scene import Scene
 from eyes_of_gui.sim.sensor import Adns2610
 from eyes_of_gui.sim.timing import FsmState, SensorTiming
 from eyes_of_gui.sim.uart import Uart
+
+logger = logging.getLogger(__name__)
 
 FIRMWARE_VERSION = "eyes-of-firmware 1.1 (C core)"
 DEVICE_NAME = "Eyes OF emulator"
@@ -40,37 +41,6 @@ NS_PER_US = 1000
 RC_PERIOD_NS = 20_000_000
 """The core drives the STorM32's RC inputs with 50 Hz PWM (EYES_RC_PERIOD_NS): set-points
 change on these edges."""
-
-# The flash record of firmware/core/src/storage.c
-FLASH_MAGIC = 0x50464F45
-FLASH_VERSION = 1
-_HEADER = struct.Struct("<IHH")
-_ENTRY = struct.Struct("<Hi")
-_PID = struct.Struct("<HHH")
-
-
-def flash_record(settings: StoredSettings) -> bytes:
-    """The C core's flash record holding ``settings``."""
-    body = _HEADER.pack(FLASH_MAGIC, FLASH_VERSION, len(settings.params))
-    body += b"".join(_ENTRY.pack(pid, value) for pid, value in settings.params.items())
-    body += b"".join(_PID.pack(*steps) for steps in settings.pids)
-    return body + zlib.crc32(body).to_bytes(4, "little")
-
-
-def settings_from_record(record: bytes) -> StoredSettings:
-    """``StoredSettings`` from a flash record (``ValueError`` if it is not a valid one)."""
-    magic, version, count = _HEADER.unpack_from(record)
-    size = _HEADER.size + count * _ENTRY.size + 3 * _PID.size
-    if magic != FLASH_MAGIC or version != FLASH_VERSION or len(record) < size + 4:
-        raise ValueError("not a flash record of the firmware core")
-    if zlib.crc32(record[:size]) != int.from_bytes(record[size:size + 4], "little"):
-        raise ValueError("flash record with a bad CRC")
-    params = dict(_ENTRY.unpack_from(record, _HEADER.size + i * _ENTRY.size)
-                  for i in range(count))
-    base = _HEADER.size + count * _ENTRY.size
-    pids = tuple(_PID.unpack_from(record, base + i * _PID.size) for i in range(3))
-    return StoredSettings(params, pids)
-
 
 class _Params(Mapping[int, int]):
     """The parameters in force, read from the core: ``firmware.params[ParamId.X]``."""
@@ -226,10 +196,9 @@ class CFirmware:
                 listener(message)
 
     def _flash_read(self, buf: int, capacity: int) -> int:
-        stored = self.flash.stored
-        if stored is None:
+        record = self.flash.stored
+        if record is None:
             return 0
-        record = flash_record(stored)
         if len(record) > capacity:
             return -1
         ctypes.memmove(buf, record, len(record))
@@ -237,8 +206,9 @@ class CFirmware:
 
     def _flash_write(self, buf: int, length: int) -> int:
         try:
-            self.flash.store(settings_from_record(ctypes.string_at(buf, length)))
-        except StorageError:
+            self.flash.store(ctypes.string_at(buf, length))
+        except StorageError as exc:
+            logger.warning("STORE refused: %s", exc)
             return -1
         return 0
 
