@@ -65,9 +65,29 @@ def test_the_c_core_streams_through_the_emulator_core():
     assert emu.firmware.pixels_read <= 324 and emu.fsm_state is not None
 
 
-def test_too_large_a_sensor_for_the_build_is_one_line():
-    with pytest.raises(library.FirmwareUnavailableError, match="built for sensors up to"):
-        Emulator(EmulatorConfig.from_query("timing=fast&width=100&height=100&fps=20"))
+@pytest.mark.parametrize(("width", "height"), [(64, 64), (64, 3), (3, 64), (3, 3), (40, 17)])
+def test_sensors_of_every_size_the_build_takes_stream_their_frames(width, height):
+    """The transmit buffer is sized from the geometry: at 64x64 a STEREO_FRAME (8,222 bytes of
+    payload, as HELLO_REPLY's max_payload says) goes out every frame at 5 frames/s."""
+    emu = Emulator(EmulatorConfig.from_query(
+        f"seed=1&timing=fast&fps=5&width={width}&height={height}"))
+    emu.write(framing.encode(m.Hello(1, 1, "test"), 1))
+    emu.step(2.0)
+    decoded = framing.StreamDecoder(max_payload=framing.ABSOLUTE_MAX_PAYLOAD).feed(emu.read())
+    hello = next(d.message for d in decoded if isinstance(d.message, m.HelloReply))
+    frames = [d.message for d in decoded if isinstance(d.message, m.StereoFrame)]
+    assert hello.max_payload >= m.stereo_frame_payload_bytes(width, height)
+    assert len(frames) >= 9 and emu.firmware.frames_dropped == 0
+    assert frames[-1].left.pixels.shape == (height, width)
+
+
+@pytest.mark.parametrize("size", ["width=65&height=64", "width=64&height=65",
+                                  "width=100&height=100"])
+def test_too_large_a_sensor_for_the_build_is_one_line(size):
+    with pytest.raises(library.FirmwareUnavailableError, match="built for sensors up to 64x64"
+                       ) as error:
+        Emulator(EmulatorConfig.from_query(f"timing=fast&{size}&fps=20"))
+    assert "\n" not in str(error.value)
 
 
 def test_without_a_c_compiler_the_emulator_says_what_to_install(tmp_path):

@@ -26,10 +26,6 @@
 #ifndef EYES_DUP_MEMORY
 #define EYES_DUP_MEMORY 32
 #endif
-/* Transmit buffer: a STEREO_FRAME that does not fit behind what is queued is dropped. */
-#ifndef EYES_TX_BUFFER_BYTES
-#define EYES_TX_BUFFER_BYTES 4096
-#endif
 /* Parameters the device can hold (the table has 15 in protocol 1.1). */
 #ifndef EYES_MAX_PARAMS
 #define EYES_MAX_PARAMS 32
@@ -47,6 +43,16 @@
 #define EYES_TX_MAX_WIRE (EYES_MAX_ENCODED(EYES_TX_MAX_BODY) + 2)
 #define EYES_RX_MAX_ENCODED \
     EYES_MAX_ENCODED(EYES_RX_MAX_PAYLOAD + EYES_HEADER_BYTES + EYES_CRC_BYTES)
+/* Transmit buffer: a STEREO_FRAME that does not fit behind what is queued is dropped. Sized
+ * from the geometry: 4 KiB, or one STEREO_FRAME of the largest sensors the build takes on the
+ * wire plus 1 KiB for the answers and reports queued with it, whichever is larger (18x18:
+ * 4 KiB; 64x64: 9 KiB), so that a frame of any size the build takes can be sent. */
+#ifndef EYES_TX_BUFFER_BYTES
+#define EYES_TX_BUFFER_BYTES (EYES_TX_MAX_WIRE + 1024u > 4096u ? EYES_TX_MAX_WIRE + 1024u : 4096u)
+#endif
+/* An EYES_TX_BUFFER_BYTES given smaller than one such frame does not compile. */
+typedef char eyes_tx_buffer_holds_a_stereo_frame[EYES_TX_BUFFER_BYTES >= EYES_TX_MAX_WIRE ? 1
+                                                                                       : -1];
 /* Flash record: magic, version, count, (id, value) per parameter, 3 PIDs, CRC. */
 #define EYES_FLASH_RECORD_MAX (8 + 6 * EYES_MAX_PARAMS + 18 + 4)
 
