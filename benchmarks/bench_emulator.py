@@ -3,9 +3,10 @@
 The scenario is the ``track`` experiment's: a person walks across the field at 1.5 m and 8
 deg/s while the platform tracks them (reference frame, flow per frame, control law, RC frames,
 10 ms attitude, status), the host draining the UART every 50 ms of device time. It runs on
-one thread with no pacing, once with the paper's timing (4.73 fps) and once with the fast
-profile at 500 frames/s, and the best of several runs is compared with the device time it
-covered. ``--profile`` adds where the time goes (cProfile, by module).
+one thread with no pacing (the device is the C core, the physics Python), once with the
+paper's timing (4.73 fps) and once with the fast profile at 500 frames/s, and the best of
+several runs is compared with the device time it covered. ``--profile`` adds where the time
+goes (cProfile, by module).
 
     python3 dev.py bench bench_emulator [--seconds 60] [--fast-seconds 4] [--repeat 3] [--profile]
 """
@@ -18,7 +19,6 @@ import pstats
 import time
 from collections import defaultdict
 
-from eyes_of_gui.flow import StreamingFlow
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.config import EmulatorConfig
@@ -45,67 +45,31 @@ def build(timing: str, seed: int) -> Emulator:
     return emu
 
 
-class FlowTimer:
-    """Times the flow package's ``StreamingFlow.push_many`` (the readout accumulation) in place.
-
-    The emulator's own cost is the total minus this, which says how much of the budget is the
-    Fig. 6 pixel-by-pixel accumulation and how much the platform model.
-    """
-
-    def __init__(self) -> None:
-        self.seconds = 0.0
-        self._original = StreamingFlow.push_many
-
-    def __enter__(self) -> FlowTimer:
-        original = self._original
-        timer = self
-
-        def timed(stream: StreamingFlow, values) -> None:
-            start = time.perf_counter()
-            original(stream, values)
-            timer.seconds += time.perf_counter() - start
-
-        StreamingFlow.push_many = timed  # type: ignore[method-assign]
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        StreamingFlow.push_many = self._original  # type: ignore[method-assign]
-
-
-def run(emu: Emulator, seconds: float) -> tuple[float, float, int, float]:
-    """(wall s, CPU s, bytes, s in push_many) for ``seconds`` of device time, drained like a
-    host does."""
+def run(emu: Emulator, seconds: float) -> tuple[float, float, int]:
+    """(wall s, CPU s, bytes) for ``seconds`` of device time, drained like a host does."""
     steps = round(seconds / DRAIN_S)
     produced = 0
-    with FlowTimer() as flow_timer:
-        wall = time.perf_counter()
-        cpu = time.process_time()
-        for _ in range(steps):
-            emu.step(DRAIN_S)
-            produced += len(emu.read())
-        wall = time.perf_counter() - wall
-        cpu = time.process_time() - cpu
-    return wall, cpu, produced, flow_timer.seconds
+    wall = time.perf_counter()
+    cpu = time.process_time()
+    for _ in range(steps):
+        emu.step(DRAIN_S)
+        produced += len(emu.read())
+    return time.perf_counter() - wall, time.process_time() - cpu, produced
 
 
 def measure(timing: str, seconds: float, repeat: int, seed: int) -> dict[str, float]:
-    best_wall = best_cpu = best_model = float("inf")
+    best_wall = best_cpu = float("inf")
     produced = 0
     frames = 0
-    flow_share = 0.0
     for _ in range(repeat):
         emu = build(timing, seed)
         first = emu.frame_id
-        wall, cpu, produced, flow_s = run(emu, seconds)
+        wall, cpu, produced = run(emu, seconds)
         frames = emu.frame_id - first
-        if wall < best_wall:
-            flow_share = flow_s / wall
         best_wall, best_cpu = min(best_wall, wall), min(best_cpu, cpu)
-        best_model = min(best_model, wall - flow_s)
     return {
         "seconds": seconds, "wall": best_wall, "cpu": best_cpu, "bytes": produced,
         "frames": frames, "x_wall": seconds / best_wall, "x_cpu": seconds / best_cpu,
-        "flow_share": flow_share, "x_model": seconds / best_model,
     }
 
 
@@ -149,16 +113,15 @@ def main() -> None:
     print(f"scenario: {SCENARIO}, tracking on, host drains every {DRAIN_S * 1000:g} ms")
     print(f"best of {args.repeat} runs\n")
     print("| timing | device s | frames | wall s | x real time (wall) | x real time (CPU) | "
-          "share in push_many | x real time without it | bytes/s |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "bytes/s |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     results = {}
     for timing, seconds in (("paper", args.seconds), ("fast", args.fast_seconds)):
         r = measure(timing, seconds, args.repeat, args.seed)
         results[timing] = r
         label = "paper (4.73 fps)" if timing == "paper" else "fast (500 fps, 18x18)"
         print(f"| {label} | {seconds:g} | {r['frames']} | {r['wall']:.3f} | "
-              f"**{_x(r['x_wall'])}** | {_x(r['x_cpu'])} | {r['flow_share']:.0%} | "
-              f"{_x(r['x_model'])} | {r['bytes'] / seconds:,.0f} |")
+              f"**{_x(r['x_wall'])}** | {_x(r['x_cpu'])} | {r['bytes'] / seconds:,.0f} |")
     paper = results["paper"]
     verdict = "met" if paper["x_wall"] >= TARGET_PAPER_X else "NOT met"
     print(f"\ntarget: paper timing at least {TARGET_PAPER_X:g}x real time: {verdict} "

@@ -1,4 +1,4 @@
-"""The C firmware core against the Python model, side by side in one run.
+"""The C firmware core: its flow and CRC against eyes_of_gui.flow's, and the emulator it runs.
 
 1. Per-frame flow work, the readout's 324 pixel pushes and the integer solve: the C core
    (``eyes_flow_push`` x 324 + ``eyes_flow_solve``, timed over many frames inside one call)
@@ -7,38 +7,40 @@
    refined method (C against ``refine_pair``). Target: C >= 20x faster than StreamingFlow.
 2. CRC-32 of a STEREO_FRAME body: bitwise, one 256-word table, slice-by-4 (4 tables).
 3. The clock-driven emulator at the paper's timing, tracking a walker (``bench_emulator``'s
-   scenario), with ``firmware=python`` and ``firmware=c``, alternating, best of N: device seconds
-   per wall second and per CPU second. Target: firmware=c >= 100x real time.
+   scenario): device seconds per wall second and per CPU second, best of N, each run in a
+   process of its own. ``--baseline DIR`` runs the same scenario, alternating, with the sources
+   of another checkout (``git worktree add /tmp/base COMMIT``), once per ``--baseline-query``
+   (an older tree had ``firmware=python`` and ``firmware=c``). Target: >= 150x real time.
 4. ``--fuzz-bytes N``: the sanitized self-test on N bytes per part (the big run of the fuzz the
    test suite runs on 2 MB).
 
     python3 dev.py bench bench_firmware [--frames 20000] [--seconds 60] [--repeat 3]
-                                        [--fuzz-bytes 50000000]
+        [--baseline /tmp/base --baseline-query firmware=python --baseline-query firmware=c]
+        [--fuzz-bytes 50000000]
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import json
 import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 from eyes_of_gui.flow import StreamingFlow
 from eyes_of_gui.flow.refined import refine_pair
 from eyes_of_gui.flow.synthetic import make_pairs
-from eyes_of_gui.protocol import framing
-from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.cfirmware import library
-from eyes_of_gui.sim.config import EmulatorConfig
-from eyes_of_gui.sim.core import Emulator
 from machine import describe_machine
 
 FLOW_TARGET_X = 20.0
-EMULATOR_TARGET_X = 100.0
+EMULATOR_TARGET_X = 150.0
+SOURCES = Path(__file__).resolve().parents[1] / "src"
 SCENARIO = "scene=walker&path=walk&target_speed=8&amplitude=40&start=2&mode=tracking"
 DRAIN_S = 0.05
 
@@ -122,29 +124,50 @@ def crc_figures(repeat: int) -> dict[str, float]:
     return out
 
 
-def emulator_run(firmware: str, seconds: float) -> tuple[float, float, int]:
-    """(wall s, CPU s, bytes) for ``seconds`` of device time, drained like a host does."""
-    emu = Emulator(EmulatorConfig.from_query(f"seed=1&{SCENARIO}&firmware={firmware}"))
-    emu.step(1.0)
-    emu.write(framing.encode(m.SetParam(m.ParamId.TRACK_CONTROL, 1), 1))
-    emu.read()
-    produced = 0
-    steps = round(seconds / DRAIN_S)
-    wall, cpu = time.perf_counter(), time.process_time()
-    for _ in range(steps):
-        emu.step(DRAIN_S)
-        produced += len(emu.read())
-    return time.perf_counter() - wall, time.process_time() - cpu, produced
+EMULATOR_RUN = """
+import json, sys, time
+from eyes_of_gui.protocol import framing
+from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.sim.config import EmulatorConfig
+from eyes_of_gui.sim.core import Emulator
+query, seconds, drain = sys.argv[1], float(sys.argv[2]), float(sys.argv[3])
+emu = Emulator(EmulatorConfig.from_query(query))
+emu.step(1.0)
+emu.write(framing.encode(m.SetParam(m.ParamId.TRACK_CONTROL, 1), 1))
+emu.read()
+produced = 0
+wall, cpu = time.perf_counter(), time.process_time()
+for _ in range(round(seconds / drain)):
+    emu.step(drain)
+    produced += len(emu.read())
+print(json.dumps([time.perf_counter() - wall, time.process_time() - cpu, produced]))
+"""
+"""``seconds`` of device time drained like a host does, in the process of a source tree."""
 
 
-def emulator_figures(seconds: float, repeat: int) -> dict[str, tuple[float, float, int]]:
+def emulator_run(sources: Path, extra: str, seconds: float) -> tuple[float, float, int]:
+    """(wall s, CPU s, bytes) of one run of the scenario with the emulator of ``sources``."""
+    query = "&".join(part for part in (f"seed=1&{SCENARIO}", extra) if part)
+    env = {**os.environ, "PYTHONPATH": str(sources)}
+    result = subprocess.run([sys.executable, "-c", EMULATOR_RUN, query, str(seconds),
+                             str(DRAIN_S)], capture_output=True, text=True, env=env, check=False)
+    if result.returncode != 0:
+        raise SystemExit(f"bench_firmware: the emulator of {sources} failed: "
+                         f"{result.stderr.strip().splitlines()[-1:]}")
+    wall, cpu, produced = json.loads(result.stdout)
+    return wall, cpu, produced
+
+
+def emulator_figures(seconds: float, repeat: int, runs: dict[str, tuple[Path, str]]
+                     ) -> dict[str, tuple[float, float, int]]:
+    """Best (wall, CPU, bytes) of each named run, the runs alternating."""
     best: dict[str, tuple[float, float, int]] = {}
     for _ in range(repeat):
-        for firmware in ("python", "c"):
-            wall, cpu, produced = emulator_run(firmware, seconds)
-            previous = best.get(firmware)
-            best[firmware] = (min(wall, previous[0]) if previous else wall,
-                              min(cpu, previous[1]) if previous else cpu, produced)
+        for name, (sources, extra) in runs.items():
+            wall, cpu, produced = emulator_run(sources, extra, seconds)
+            previous = best.get(name)
+            best[name] = (min(wall, previous[0]) if previous else wall,
+                          min(cpu, previous[1]) if previous else cpu, produced)
     return best
 
 
@@ -167,6 +190,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--frames", type=int, default=20000, help="C frames per timing")
     parser.add_argument("--seconds", type=float, default=60.0, help="device s per emulator run")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--baseline", type=Path,
+                        help="a checkout of another commit to run side by side")
+    parser.add_argument("--baseline-query", action="append", default=[],
+                        help="emulator options of a baseline run (repeat for several)")
     parser.add_argument("--fuzz-bytes", type=int, default=0,
                         help="also run the sanitized self-test on this many bytes per part")
     options = parser.parse_args(argv)
@@ -201,16 +228,20 @@ def main(argv: list[str] | None = None) -> int:
     for name, rate in crc.items():
         print(f"| {name} | {rate:.0f} |")
     print()
-    figures = emulator_figures(options.seconds, options.repeat)
+    runs = {"this tree": (SOURCES, "")}
+    if options.baseline is not None:
+        for query in options.baseline_query or [""]:
+            runs[f"{options.baseline.name} {query}".strip()] = (options.baseline / "src", query)
+    figures = emulator_figures(options.seconds, options.repeat, runs)
     print(f"| emulator, paper timing, tracking a walker, {options.seconds:.0f} device s, best of "
           f"{options.repeat} | wall s | x real time (wall) | x real time (CPU) | bytes/s |")
     print("| --- | --- | --- | --- | --- |")
-    for firmware, (wall, cpu, produced) in figures.items():
-        print(f"| firmware={firmware} | {wall:.2f} | **{options.seconds / wall:.0f}x** | "
+    for name, (wall, cpu, produced) in figures.items():
+        print(f"| {name} | {wall:.2f} | **{options.seconds / wall:.0f}x** | "
               f"{options.seconds / cpu:.0f}x | {produced / options.seconds:,.0f} |")
-    c_wall, c_cpu, _ = figures["c"]
+    c_wall, c_cpu, _ = figures["this tree"]
     x_wall, x_cpu = options.seconds / c_wall, options.seconds / c_cpu
-    print(f"target: firmware=c >= {EMULATOR_TARGET_X:.0f}x real time: "
+    print(f"target: the emulator >= {EMULATOR_TARGET_X:.0f}x real time: "
           f"{'met' if x_wall >= EMULATOR_TARGET_X else 'NOT met'} ({x_wall:.0f}x wall, "
           f"{x_cpu:.0f}x CPU; load average {os.getloadavg()[0]:.1f})")
     if options.fuzz_bytes:
