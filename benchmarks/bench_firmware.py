@@ -3,19 +3,20 @@
 1. Per-frame flow work, the readout's 324 pixel pushes and the integer solve: the C core
    (``eyes_flow_push`` x 324 + ``eyes_flow_solve``, timed over many frames inside one call)
    against ``StreamingFlow`` in Python (``push`` per pixel, as the firmware receives them, and
-   ``push_many`` in one burst, as the model's emulator feeds it) + ``fixed_result``; and the
+   ``push_many`` in one burst, numpy) + ``fixed_result``; and the
    refined method (C against ``refine_pair``). Target: C >= 20x faster than StreamingFlow.
 2. CRC-32 of a STEREO_FRAME body: bitwise, one 256-word table, slice-by-4 (4 tables).
 3. The clock-driven emulator at the paper's timing, tracking a walker (``bench_emulator``'s
    scenario): device seconds per wall second and per CPU second, best of N, each run in a
    process of its own. ``--baseline DIR`` runs the same scenario, alternating, with the sources
-   of another checkout (``git worktree add /tmp/base COMMIT``), once per ``--baseline-query``
-   (an older tree had ``firmware=python`` and ``firmware=c``). Target: >= 150x real time.
+   of another checkout (``git worktree add /tmp/base COMMIT``): with its default emulator, and
+   once more per ``--baseline-query`` (emulator options that tree takes, such as the
+   ``firmware=c`` of a tree that also had a Python model). Target: >= 150x real time.
 4. ``--fuzz-bytes N``: the sanitized self-test on N bytes per part (the big run of the fuzz the
    test suite runs on 2 MB).
 
     python3 dev.py bench bench_firmware [--frames 20000] [--seconds 60] [--repeat 3]
-        [--baseline /tmp/base --baseline-query firmware=python --baseline-query firmware=c]
+        [--baseline /tmp/base [--baseline-query firmware=c]]
         [--fuzz-bytes 50000000]
 """
 
@@ -230,8 +231,9 @@ def main(argv: list[str] | None = None) -> int:
     print()
     runs = {"this tree": (SOURCES, "")}
     if options.baseline is not None:
-        for query in options.baseline_query or [""]:
-            runs[f"{options.baseline.name} {query}".strip()] = (options.baseline / "src", query)
+        for query in ["", *options.baseline_query]:
+            runs[f"{options.baseline.name} {query or '(default)'}"] = (options.baseline / "src",
+                                                                       query)
     figures = emulator_figures(options.seconds, options.repeat, runs)
     print(f"| emulator, paper timing, tracking a walker, {options.seconds:.0f} device s, best of "
           f"{options.repeat} | wall s | x real time (wall) | x real time (CPU) | bytes/s |")

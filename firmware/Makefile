@@ -8,7 +8,7 @@
 #   make clean
 #
 # Warnings are errors. -ffp-contract=off: no fused multiply-add, so that the float arithmetic
-# (refined flow, attitude quaternion) rounds as the Python model's does.
+# (refined flow, attitude quaternion) rounds as eyes_of_gui.flow's and sim/imu.py's do.
 
 CC ?= cc
 CSTD = -std=c99

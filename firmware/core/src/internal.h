@@ -24,7 +24,7 @@ void eyes_arm_reference(eyes_core *core);
 /* A value already checked against the parameter's range; the STorM32's settings follow. */
 void eyes_set_param(eyes_core *core, unsigned index, int32_t value);
 void eyes_set_pid(eyes_core *core, unsigned axis, eyes_pid pid);
-/* Tracking on or off (the model's Firmware.tracking setter): the predictive law starts afresh
+/* Tracking on or off: the predictive law starts afresh
  * when it goes on, and takes over the RC frames. */
 void eyes_set_tracking(eyes_core *core, int on);
 extern const eyes_pid eyes_default_pid[3];

@@ -1,5 +1,5 @@
 /* The refined flow method (eyes_of_gui.flow.refined), in IEEE double precision, with the same
- * operations in the same order as the numpy model, so that the results are the model's.
+ * operations in the same order as numpy's, so that the results are eyes_of_gui.flow's.
  *
  * Build with -ffp-contract=off: a fused multiply-add would round once where numpy rounds twice.
  */

@@ -7,8 +7,8 @@ arrives, the first one after ``pixels_before_first_sum = 2 * dref * W + dref`` p
 are those of ``estimate_flow`` and ``estimate_flow_fixed``, so integer frames give identical
 results (float frames agree to rounding). docs/flow.md, "Readout pipeline", has the details.
 
-Not thread-safe: one instance belongs to the thread that reads the sensor (the emulator's
-firmware model).
+The firmware core's accumulator (``firmware/core/src/flow.c``) is held to it bit for bit.
+Not thread-safe: one instance belongs to the thread that pushes the pixels.
 """
 
 from __future__ import annotations

@@ -1,9 +1,10 @@
 """The clock-injected emulator core: the whole platform behind ``write`` and ``read``.
 
-``Emulator(config)`` builds the scene, the two sensors, the gimbal with its IMU, the firmware
-and the UART, all seeded from ``config.seed``; then ``step(dt_s)`` advances device time, event
-by event (frame ends, 20 ms RC frames, telemetry ticks; the gimbal's 1 kHz controller between
-them), ``write(data)`` hands host bytes to the firmware at the current device time and
+``Emulator(config)`` builds the scene, the two sensors, the gimbal with its IMU, the UART and
+the device's firmware (the C core, ``cfirmware.binding.CFirmware``), all seeded from
+``config.seed``; then ``step(dt_s)`` advances device time, event by event (the core's frame
+ends, 20 ms RC frames, telemetry ticks; the gimbal's 500 Hz controller between them),
+``write(data)`` hands host bytes to the firmware at the current device time and
 ``read()`` returns the bytes the host has received by then. Same seed, same calls: same bytes.
 
 No threads and no wall clock here: the ``emulator://`` transport and the pty/TCP servers pace

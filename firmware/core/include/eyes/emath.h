@@ -13,7 +13,7 @@ int64_t eyes_round_half_away(double x);
 /* Python's math.radians and math.degrees: x * (pi / 180) and x * (180 / pi). */
 double eyes_radians(double degrees);
 double eyes_degrees(double radians);
-/* The attitude quaternion (w, x, y, z) of Z-Y-X Euler angles in degrees, as the model's
+/* The attitude quaternion (w, x, y, z) of Z-Y-X Euler angles in degrees, as sim/imu.py's
  * euler_to_quaternion(radians(yaw), radians(pitch), radians(roll)), rounded to binary32. */
 void eyes_euler_to_quaternion(double yaw_deg, double pitch_deg, double roll_deg, float q[4]);
 

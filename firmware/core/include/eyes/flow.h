@@ -6,7 +6,7 @@
  * differences and products in int32, the sums A..E in int32, the determinant and numerators in
  * int64, one division per axis rounded half away from zero, the degeneracy tests in integers
  * (docs/flow.md). The refined method is eyes_of_gui.flow.refined in IEEE double precision,
- * operation for operation (numpy's pairwise summation included), so it too gives the model's
+ * operation for operation (numpy's pairwise summation included), so it too gives its
  * numbers; see docs/firmware.md.
  */
 #ifndef EYES_FLOW_H

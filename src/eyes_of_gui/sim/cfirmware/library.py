@@ -146,14 +146,14 @@ def build(target: str = "host") -> None:
     """``make -C firmware TARGET``; ``FirmwareUnavailableError`` (one line) when it can't."""
     if not (FIRMWARE_DIR / "Makefile").is_file():
         raise FirmwareUnavailableError(
-            f"firmware=c needs the firmware/ sources of a source checkout (not found at "
+            f"the emulator needs the firmware/ sources of a source checkout (not found at "
             f"{FIRMWARE_DIR}), or {LIBRARY_ENV} naming a built libeyes_host.so")
     make = shutil.which("make")
     compiler = _compiler()
     if make is None or compiler is None:
         missing = " and ".join(name for name, path in (("a C compiler", compiler),
                                                         ("make", make)) if path is None)
-        raise FirmwareUnavailableError(f"firmware=c builds firmware/ with the system C "
+        raise FirmwareUnavailableError(f"the emulator builds firmware/ with the system C "
                                        f"compiler but {missing} is missing: {INSTALL_HINT}")
     env = dict(os.environ)
     if "CC" not in env:
@@ -163,12 +163,12 @@ def build(target: str = "host") -> None:
                                 capture_output=True, text=True, timeout=BUILD_TIMEOUT_S,
                                 check=False)
     except (OSError, subprocess.TimeoutExpired) as exc:
-        raise FirmwareUnavailableError(f"firmware=c: building firmware/ failed ({exc}); "
+        raise FirmwareUnavailableError(f"the emulator: building firmware/ failed ({exc}); "
                                        f"{INSTALL_HINT}") from None
     if result.returncode != 0:
         lines = [line for line in (result.stderr or result.stdout).splitlines() if line.strip()]
         last = lines[-1].strip() if lines else f"make exited with {result.returncode}"
-        raise FirmwareUnavailableError(f"firmware=c: building firmware/ failed: {last}")
+        raise FirmwareUnavailableError(f"the emulator: building firmware/ failed: {last}")
 
 
 def load() -> ctypes.CDLL:
@@ -183,7 +183,7 @@ def load() -> ctypes.CDLL:
         try:
             library = ctypes.CDLL(str(path))
         except OSError as exc:
-            raise FirmwareUnavailableError(f"firmware=c: cannot load {path}: {exc}") from None
+            raise FirmwareUnavailableError(f"the emulator: cannot load {path}: {exc}") from None
         for name, (restype, argtypes) in _SIGNATURES.items():
             function = getattr(library, name)
             function.restype = restype
