@@ -36,7 +36,7 @@ import numpy as np
 from eyes_of_gui.flow import StreamingFlow
 from eyes_of_gui.flow.refined import refine_pair
 from eyes_of_gui.flow.synthetic import make_pairs
-from eyes_of_gui.sim.cfirmware import library
+from eyes_of_gui.sim.device import library
 from machine import describe_machine
 
 FLOW_TARGET_X = 20.0

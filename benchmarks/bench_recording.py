@@ -38,9 +38,9 @@ from eyes_of_gui.recording import (
     ReplaySource,
     synthetic,
 )
-from eyes_of_gui.recording.analysis import analyse
 from eyes_of_gui.recording.export_csv import export_csv
 from eyes_of_gui.recording.export_npz import export_npz
+from eyes_of_gui.recording.flow_comparison import analyse
 from eyes_of_gui.recording.index import build_index
 from eyes_of_gui.recording.urlhandler.protocol_replay import Serial
 

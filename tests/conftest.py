@@ -51,7 +51,7 @@ def settings(tmp_path):
 def c_core():
     """The C firmware core's host library, built if needed; the module skips without a C
     compiler (the firmware tests mark themselves with it)."""
-    from eyes_of_gui.sim.cfirmware import library
+    from eyes_of_gui.sim.device import library
 
     try:
         library.load()

@@ -10,7 +10,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from eyes_of_gui.analysis.step_fit import fit_first_order
 from eyes_of_gui.app.plots.ring_buffer import RingBuffer
 from eyes_of_gui.app.session.command_queue import CommandQueue
 from eyes_of_gui.app.session.display import link_figures
@@ -41,6 +40,7 @@ from eyes_of_gui.protocol.messages import (
     StatusFlags,
 )
 from eyes_of_gui.protocol.ports import PortInfo
+from eyes_of_gui.step_fit import fit_first_order
 from message_factories import stereo_frame
 
 

@@ -17,7 +17,7 @@ import pytest
 from PySide6.QtCore import QSettings
 
 from eyes_of_gui.app.cli import parse_args
-from eyes_of_gui.app.recording.recording_control import FOLDER_KEY
+from eyes_of_gui.app.record_replay.recording_control import FOLDER_KEY
 from eyes_of_gui.app.settings_file import APP_GROUPS, MARKER_KEY, settings_file_problem
 from eyes_of_gui.app.window import settings as window_settings
 

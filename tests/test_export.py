@@ -462,8 +462,8 @@ def test_an_earlier_export_that_cannot_be_put_back_is_kept(tmp_path, recording, 
 
 
 def test_the_comparison_csv_replaces_only_an_earlier_one(tmp_path, recording):
-    from eyes_of_gui.recording.analysis import ANALYSIS_CSV, analyse
     from eyes_of_gui.recording.exporting import write_output
+    from eyes_of_gui.recording.flow_comparison import ANALYSIS_CSV, analyse
 
     result = analyse(recording)
     mine = tmp_path / "cmp.csv"

@@ -16,7 +16,7 @@ from cobs import cobs
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.layout import split_payload
-from eyes_of_gui.sim.cfirmware import pure
+from eyes_of_gui.sim.device import pure
 
 ROOT = Path(__file__).parents[1]
 GOLDEN = json.loads((ROOT / "tests" / "data" / "golden.json").read_text(encoding="utf-8"))

@@ -16,10 +16,10 @@ from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.link import Link
 from eyes_of_gui.protocol.transports import PortOpenError, open_transport
-from eyes_of_gui.sim.cfirmware import library
-from eyes_of_gui.sim.cfirmware.binding import CFirmware
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import Emulator
+from eyes_of_gui.sim.device import library
+from eyes_of_gui.sim.device.binding import CFirmware
 
 pytestmark = pytest.mark.usefixtures("c_core")
 

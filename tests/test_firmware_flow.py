@@ -17,7 +17,7 @@ from eyes_of_gui.flow import StreamingFlow, degeneracy, estimate_flow_fixed
 from eyes_of_gui.flow.fixed import estimate_flow_fixed_shifted, round_half_away
 from eyes_of_gui.flow.refined import refine_pair
 from eyes_of_gui.flow.synthetic import make_pairs
-from eyes_of_gui.sim.cfirmware import pure
+from eyes_of_gui.sim.device import pure
 from eyes_of_gui.sim.imu import euler_to_quaternion
 
 pytestmark = pytest.mark.usefixtures("c_core")

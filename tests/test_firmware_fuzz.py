@@ -11,7 +11,7 @@ import subprocess
 
 import pytest
 
-from eyes_of_gui.sim.cfirmware import library
+from eyes_of_gui.sim.device import library
 
 SELFTEST = library.FIRMWARE_DIR / "build" / "san" / "eyes_selftest"
 FUZZ_BYTES = 2_000_000

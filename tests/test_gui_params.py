@@ -34,9 +34,9 @@ from eyes_of_gui.protocol.messages import (
     ParamValue,
     SetParam,
 )
-from eyes_of_gui.sim.cfirmware import binding as identity
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import Emulator
+from eyes_of_gui.sim.device import binding as identity
 
 WAIT_MS = 10_000
 SPEED = ParamId.SPEED_LIMIT_DPS

@@ -18,7 +18,7 @@ from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.messages import SetReference, SetTracking, Start, StatusFlags
 from eyes_of_gui.recording import MessageStream, RecordingReader
-from eyes_of_gui.sim.cfirmware import binding as firmware
+from eyes_of_gui.sim.device import binding as firmware
 
 UNPLUGGED = "emulator://?seed=7&timing=fast&fps=60&scene=walker&unplug_after=1.5&replug_after=0.5"
 WAIT_MS = 10_000

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app.recording import recording_control
+from eyes_of_gui.app.record_replay import recording_control
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import Hello, HelloReply, StereoFrame

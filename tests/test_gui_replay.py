@@ -10,7 +10,7 @@ import pytest
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app.recording import export_control
+from eyes_of_gui.app.record_replay import export_control
 from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.session.telemetry import TelemetryStore
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions

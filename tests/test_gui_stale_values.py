@@ -22,7 +22,7 @@ from eyes_of_gui.protocol.link import Link
 from eyes_of_gui.protocol.messages import FlowReport, SetReference, StatusFlags, StereoFrame
 from eyes_of_gui.protocol.transports import open_transport
 from eyes_of_gui.recording import Recorder, RecordingTransport
-from eyes_of_gui.sim.cfirmware import binding as firmware
+from eyes_of_gui.sim.device import binding as firmware
 
 FLOWING = "emulator://?seed=21&timing=fast&fps=60&mode=flow&scene=walker"
 IDLE = "emulator://?seed=22&timing=fast&fps=60&mode=idle&scene=lab"

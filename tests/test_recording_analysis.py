@@ -11,7 +11,7 @@ import pytest
 from eyes_of_gui.flow.estimate import estimate_flow
 from eyes_of_gui.protocol.messages import FLOW_SCALE, FlowReport, FlowValid, StereoFrame
 from eyes_of_gui.recording import synthetic
-from eyes_of_gui.recording.analysis import COMPONENTS, analyse
+from eyes_of_gui.recording.flow_comparison import COMPONENTS, analyse
 
 HALF_STEP_PX = 0.5 / FLOW_SCALE
 

@@ -18,8 +18,8 @@ from eyes_of_gui.recording import (
     RecordingTransport,
     replay_url,
 )
-from eyes_of_gui.recording.analysis import analyse
 from eyes_of_gui.recording.export_npz import export_npz, load_npz
+from eyes_of_gui.recording.flow_comparison import analyse
 
 EMULATOR = "emulator://?seed=2&timing=paper&speed=max"
 REPORTS = 12

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
-from eyes_of_gui.analysis.step_fit import fit_first_order
 from eyes_of_gui.sim.gimbal import DEFAULT_GAINS, Gimbal, GimbalAxis, PidGains
 from eyes_of_gui.sim.imu import Mpu6050
 from eyes_of_gui.sim.linear import expm, zoh
+from eyes_of_gui.step_fit import fit_first_order
 
 STEP_DEG = 5.0
 DT_MS = 2

@@ -9,7 +9,7 @@ import pytest
 from eyes_of_gui.flow import estimate_flow_fixed
 from eyes_of_gui.flow.fixed import estimate_flow_fixed_shifted
 from eyes_of_gui.flow.synthetic import make_pairs
-from eyes_of_gui.sim.cfirmware.pure import FrameMeasurement, PredictiveLaw, TrackingGains
+from eyes_of_gui.sim.device.pure import FrameMeasurement, PredictiveLaw, TrackingGains
 
 pytestmark = pytest.mark.usefixtures("c_core")
 

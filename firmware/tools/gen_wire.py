@@ -4,8 +4,8 @@ mavgen writes MAVLink's C headers from its XML).
 
 The declarations are ``eyes_of_gui.protocol``'s: the codes and flag bits (``codes.py``), each
 message's ``@message(type_id, reply=..., since=...)`` class and its ``wire(kind, meaning, unit,
-since=...)`` fields (``messages.py``; STEREO_FRAME's ``LAYOUT`` in ``stereo.py``), the version,
-ranges and framing constants (``messages.py``, ``framing.py``). It writes, each file headed as
+since=...)`` fields (``messages.py``; STEREO_FRAME's ``LAYOUT`` in ``stereo_frame.py``), the
+version, ranges and framing constants (``messages.py``, ``framing.py``). It writes, each file headed as
 generated:
 
 - ``core/include/eyes/protocol.h``: the version, the framing constants, the ranges, and every
@@ -94,7 +94,7 @@ class GenerationError(Exception):
 class Declarations(NamedTuple):
     codes: ModuleType
     messages: ModuleType
-    stereo: ModuleType
+    stereo_frame: ModuleType
     framing: ModuleType
     wire: ModuleType
 
@@ -691,8 +691,8 @@ def messages_c(out: list[CMessage], inbound: list[CMessage], d: Declarations) ->
         table.append(f"    {{EYES_{msg.type_name}, {msg.since}, {needs}, {decoder}}},")
     return MESSAGES_C.substitute(
         header=HEADER, max_text=d.wire.MAX_TEXT_BYTES, header_bytes=d.framing.HEADER_SIZE,
-        crc_bytes=d.framing.CRC_SIZE, stereo_1x1=d.stereo.stereo_frame_payload_bytes(1, 1),
-        stereo_18x18=d.stereo.stereo_frame_payload_bytes(18, 18),
+        crc_bytes=d.framing.CRC_SIZE, stereo_1x1=d.stereo_frame.stereo_frame_payload_bytes(1, 1),
+        stereo_18x18=d.stereo_frame.stereo_frame_payload_bytes(18, 18),
         encoders="\n".join(encoders).rstrip("\n") + "\n", decoders="\n".join(decoders),
         table="\n".join(table))
 

@@ -13,8 +13,8 @@ from eyes_of_gui.flow.batch import estimate_flow_batch
 from eyes_of_gui.flow.degeneracy import APERTURE_MIN_EIGEN_RATIO, REASONS
 from eyes_of_gui.flow.estimate import METHODS, estimate_flow
 from eyes_of_gui.flow.fixed import FIXED_SCALE, FIXED_SHIFT, FixedFlow, estimate_flow_fixed
+from eyes_of_gui.flow.fusion import StereoFlow, fuse_stereo
 from eyes_of_gui.flow.result import BatchFlow, FlowEstimate
-from eyes_of_gui.flow.stereo import StereoFlow, fuse_stereo
 from eyes_of_gui.flow.streaming import StreamingFlow
 
 __all__ = [

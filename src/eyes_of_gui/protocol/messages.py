@@ -4,7 +4,7 @@ One class per message type (``docs/protocol.md`` is the normative layout). Each 
 declared once, with ``wire(kind, meaning, unit)``; ``@message(type_id)`` makes the class a frozen
 dataclass, derives its ``LAYOUT``, struct, ``encode_payload`` and ``decode_payload`` from those
 declarations (``protocol.wire``) and registers it in ``MESSAGE_TYPES`` for the stream decoder.
-STEREO_FRAME, whose images vary in size, has a codec of its own (``protocol.stereo``). This
+STEREO_FRAME, whose images vary in size, has a codec of its own (``protocol.stereo_frame``). This
 module also re-exports the codes (``protocol.codes``) and parameters (``protocol.params``).
 
 Messages are wire-level values: the wire type bounds each field, while meaning (PID ranges,
@@ -33,7 +33,7 @@ from eyes_of_gui.protocol.codes import (
     StorageAction,
 )
 from eyes_of_gui.protocol.params import PARAMS, PARAMS_BY_NAME, Param, ParamId
-from eyes_of_gui.protocol.stereo import SensorFrame, StereoFrame, stereo_frame_payload_bytes
+from eyes_of_gui.protocol.stereo_frame import SensorFrame, StereoFrame, stereo_frame_payload_bytes
 from eyes_of_gui.protocol.wire import (
     MAX_TEXT_BYTES,
     MESSAGE_TYPES,

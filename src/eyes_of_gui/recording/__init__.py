@@ -6,7 +6,7 @@
 - ``decode``: ``MessageStream``, the recorded messages decoded as the link decoded them.
 - ``replay`` and ``urlhandler``: ``ReplaySource`` and the ``replay://`` port for a ``Link``.
 - ``tables``, ``export_csv``, ``export_npz``: streaming exports (``eyes-of-export``).
-- ``analysis``: the flow recomputed from recorded frames, compared with the device's.
+- ``flow_comparison``: the flow recomputed from recorded frames, compared with the device's.
 - ``__main__``: the ``eyes-of-export`` command (``python -m eyes_of_gui.recording``).
 
 Importing this package registers ``replay://`` with pyserial (``serial_for_url`` and

@@ -24,12 +24,17 @@ import sys
 from pathlib import Path
 
 from eyes_of_gui import __version__
-from eyes_of_gui.recording.analysis import ANALYSIS_CSV, ANALYSIS_METHODS, REFERENCES, analyse
 from eyes_of_gui.recording.container import RecordingFormatError, RecordingReader
 from eyes_of_gui.recording.decode import MessageStream
 from eyes_of_gui.recording.export_csv import export_csv
 from eyes_of_gui.recording.export_npz import export_npz
 from eyes_of_gui.recording.exporting import ExportError, check_out, default_out, write_output
+from eyes_of_gui.recording.flow_comparison import (
+    ANALYSIS_CSV,
+    ANALYSIS_METHODS,
+    REFERENCES,
+    analyse,
+)
 
 EXIT_OK = 0
 EXIT_BAD_RECORDING = 1

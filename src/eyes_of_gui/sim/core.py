@@ -1,7 +1,7 @@
 """The clock-injected emulator core: the whole platform behind ``write`` and ``read``.
 
 ``Emulator(config)`` builds the scene, the two sensors, the gimbal with its IMU, the UART and
-the device's firmware (the C core, ``cfirmware.binding.CFirmware``), all seeded from
+the device's firmware (the C core, ``device.binding.CFirmware``), all seeded from
 ``config.seed``; then ``step(dt_s)`` advances device time, event by event (the core's frame
 ends, 20 ms RC frames, telemetry ticks; the gimbal's 500 Hz controller between them),
 ``write(data)`` hands host bytes to the firmware at the current device time and
@@ -18,8 +18,8 @@ import logging
 import numpy as np
 
 from eyes_of_gui.protocol import messages as m
-from eyes_of_gui.sim.cfirmware.binding import CFirmware
 from eyes_of_gui.sim.config import EmulatorConfig
+from eyes_of_gui.sim.device.binding import CFirmware
 from eyes_of_gui.sim.gimbal import Gimbal, GimbalAxis
 from eyes_of_gui.sim.imu import Mpu6050
 from eyes_of_gui.sim.parameter_flash import ParameterFlash

@@ -29,17 +29,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from eyes_of_gui.analysis.step_fit import fit_first_order
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.camera import FOV_DEG
-from eyes_of_gui.sim.cfirmware.binding import RC_PERIOD_NS
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import NS_PER_S, Emulator
+from eyes_of_gui.sim.device.binding import RC_PERIOD_NS
 from eyes_of_gui.sim.experiment_result import ExperimentResult, Figure, Series
 from eyes_of_gui.sim.gimbal import GimbalAxis
 from eyes_of_gui.sim.scene import SceneOptions
 from eyes_of_gui.sim.targets import rhombus_offsets
+from eyes_of_gui.step_fit import fit_first_order
 
 logger = logging.getLogger(__name__)
 

@@ -37,7 +37,6 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.analysis.step_fit import StepFit, fit_first_order
 from eyes_of_gui.app.theme import outcome_style
 from eyes_of_gui.app.views.command_status import describe_result
 from eyes_of_gui.protocol.messages import (
@@ -56,6 +55,7 @@ from eyes_of_gui.protocol.messages import (
     SetPid,
     SetTracking,
 )
+from eyes_of_gui.step_fit import StepFit, fit_first_order
 
 logger = logging.getLogger(__name__)
 
@@ -365,7 +365,7 @@ class PidPanel(QWidget):
         t = samples[:, 0] - self._step_t0_s
         y = samples[:, 1]
         before = y[t < 0.0]
-        # The level before the step is measured, not fitted (see eyes_of_gui.analysis.step_fit).
+        # The level before the step is measured, not fitted (see eyes_of_gui.step_fit).
         y0 = float(before.mean()) if before.size else None
         fit = fit_first_order(t, y, 0.0, t0_search_s=STEP_SEARCH_S, y0=y0)
         self.step_curve.setData(t, y)

@@ -22,10 +22,10 @@ from PySide6.QtGui import QCloseEvent, QShowEvent
 from PySide6.QtWidgets import QApplication, QDockWidget, QHBoxLayout, QMainWindow, QWidget
 
 from eyes_of_gui.app.plots.live_plots import LivePlots
-from eyes_of_gui.app.recording.analysis_panel import AnalysisPanel
-from eyes_of_gui.app.recording.export_control import ExportControl
-from eyes_of_gui.app.recording.recording_control import RecordingControl
-from eyes_of_gui.app.recording.replay_control import ReplayControl, describe_recording
+from eyes_of_gui.app.record_replay.analysis_panel import AnalysisPanel
+from eyes_of_gui.app.record_replay.export_control import ExportControl
+from eyes_of_gui.app.record_replay.recording_control import RecordingControl
+from eyes_of_gui.app.record_replay.replay_control import ReplayControl, describe_recording
 from eyes_of_gui.app.session.bridge import ConnectionInfo, LinkBridge, LinkState
 from eyes_of_gui.app.session.command_queue import DEMO_COMMANDS, CommandQueue
 from eyes_of_gui.app.session.command_sender import CommandSender

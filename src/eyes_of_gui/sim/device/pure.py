@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from eyes_of_gui.sim.cfirmware import library
+from eyes_of_gui.sim.device import library
 
 DECODE_OK, DECODE_NOT_COMMAND, DECODE_BAD_PAYLOAD = 0, 1, 2
 FLOW_REASONS = ("valid", "uniform", "uniform current", "aperture", "no convergence",

@@ -1,7 +1,8 @@
 """The Analysis panel of replay mode: flow recomputed on the PC against the device's (GUI thread).
 
 An algorithm of ``eyes_of_gui.flow``, its ``dref`` and reference rule are run over the open
-recording by ``recording.analysis.analyse`` on ``eyes-of-analysis`` (cancellable); the result is
+recording by ``recording.flow_comparison.analyse`` on ``eyes-of-analysis`` (cancellable); the
+result is
 a table of the differences PC - device per component and a plot of both fused dx/dy.
 """
 
@@ -29,9 +30,14 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.recording.recording_job import RecordingJob
+from eyes_of_gui.app.record_replay.recording_job import RecordingJob
 from eyes_of_gui.app.views.plot_legend import legend_below
-from eyes_of_gui.recording.analysis import ANALYSIS_METHODS, REFERENCES, FlowComparison, analyse
+from eyes_of_gui.recording.flow_comparison import (
+    ANALYSIS_METHODS,
+    REFERENCES,
+    FlowComparison,
+    analyse,
+)
 
 logger = logging.getLogger(__name__)
 

@@ -14,8 +14,8 @@ from pathlib import Path
 from PySide6.QtCore import QObject, QSettings, Qt, Signal
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressDialog
 
-from eyes_of_gui.app.recording.recording_control import FILE_FILTER, remembered_folder
-from eyes_of_gui.app.recording.recording_job import RecordingJob
+from eyes_of_gui.app.record_replay.recording_control import FILE_FILTER, remembered_folder
+from eyes_of_gui.app.record_replay.recording_job import RecordingJob
 from eyes_of_gui.app.status_sink import StatusSink
 from eyes_of_gui.recording.export_csv import CSV_EXPORT, export_csv
 from eyes_of_gui.recording.export_npz import NPZ_EXPORT, export_npz

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from eyes_of_gui.flow import METHODS, estimate_flow_batch, estimate_flow_fixed, fuse_stereo
-from eyes_of_gui.flow.stereo import FlowVector
+from eyes_of_gui.flow.fusion import FlowVector
 from eyes_of_gui.protocol.messages import FLOW_SCALE, FlowReport, FlowValid, StereoFrame
 from eyes_of_gui.recording.container import RecordingReader
 from eyes_of_gui.recording.decode import MessageStream, Progress

@@ -22,7 +22,7 @@ from cobs import cobs
 
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.camera import LEFT_MOUNT, RIGHT_MOUNT, Camera, CameraRig
-from eyes_of_gui.sim.cfirmware import library as lib_
+from eyes_of_gui.sim.device import library as lib_
 from eyes_of_gui.sim.gimbal import Gimbal, GimbalAxis, PidGains
 from eyes_of_gui.sim.imu import Mpu6050
 from eyes_of_gui.sim.parameter_flash import ParameterFlash, StorageError
