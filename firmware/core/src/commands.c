@@ -320,7 +320,6 @@ static void dispatch(eyes_core *core, const eyes_frame *frame)
     if (type == EYES_HELLO) {
         core->dup_count = 0;
     }
-    uint8_t mode_before = eyes_mode(core), flags_before = eyes_status_flags(core);
     eyes_dup_entry entry;
     memset(&entry, 0, sizeof(entry));
     entry.seq = seq;
@@ -342,9 +341,7 @@ static void dispatch(eyes_core *core, const eyes_frame *frame)
         send_answer(core, seq, type, &entry.answers[i]);
     }
     remember(core, &entry);
-    if (eyes_mode(core) != mode_before || eyes_status_flags(core) != flags_before) {
-        eyes_send_status(core);
-    }
+    eyes_status_on_change(core); /* the mode or flags it changed, at once (section 9) */
 }
 
 void eyes_commands_receive(eyes_core *core, const uint8_t *data, size_t length)

@@ -1,6 +1,7 @@
 /* The device: power-on, modes, the acquisition state machine (paper Fig. 5), what is due when,
  * the frame's end (STEREO_FRAME, the reference or the flow and the tracking law), ATTITUDE,
- * STATUS and the transmit side (sequence numbers, the droppable STEREO_FRAME). */
+ * STATUS and the transmit side (sequence numbers, the streams thinned to what the line
+ * carries). */
 #include "eyes/emath.h"
 #include "internal.h"
 
@@ -27,7 +28,7 @@ int eyes_tx_send(eyes_core *core, uint8_t type, const eyes_writer *payload, int 
     }
     size_t length = eyes_frame_finish(core->tx_body, payload->length, type, core->tx_seq, 0,
                                       core->tx_wire);
-    if (droppable && eyes_port_uart_backlog(core->port) + length > EYES_TX_BUFFER_BYTES) {
+    if (droppable && eyes_port_uart_backlog(core->port) + length > core->stream_budget) {
         return 0; /* takes no sequence number (protocol.md section 5) */
     }
     core->tx_seq = (uint16_t)(core->tx_seq + 1u);
@@ -89,7 +90,24 @@ void eyes_send_status(eyes_core *core)
     eyes_writer w = eyes_tx_writer(core);
     eyes_encode_status(&w, &s);
     eyes_tx_send(core, EYES_STATUS, &w, 0);
+    core->reported_mode = s.mode;
+    core->reported_flags = s.flags;
+    core->reported_errors = s.error_bits;
     core->overrun = 0;
+}
+
+/* A STATUS at once when the mode, the flags or an error bit changed since the last one
+ * (section 9). OVERRUN is an event, latched until a STATUS carries it: it rides on the next
+ * one instead of sending its own (a STATUS for each dropped frame would load the line that
+ * was too full). */
+void eyes_status_on_change(eyes_core *core)
+{
+    unsigned errors = eyes_error_bits(core) & ~(unsigned)EYES_ERROR_OVERRUN;
+    unsigned reported = core->reported_errors & ~(unsigned)EYES_ERROR_OVERRUN;
+    if (eyes_mode(core) != core->reported_mode || eyes_status_flags(core) != core->reported_flags
+        || errors != reported) {
+        eyes_send_status(core);
+    }
 }
 
 static void send_attitude(eyes_core *core)
@@ -116,7 +134,7 @@ static void send_attitude(eyes_core *core)
     }
     eyes_writer w = eyes_tx_writer(core);
     eyes_encode_attitude(&w, &r);
-    eyes_tx_send(core, EYES_ATTITUDE, &w, 0);
+    eyes_tx_send(core, EYES_ATTITUDE, &w, 1); /* a sample the line can't carry is left out */
 }
 
 /* ---------------------------------------------------------------- parameters and tracking */
@@ -189,6 +207,7 @@ static void track_rc_frame(eyes_core *core, uint64_t t_ns)
 
 void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
 {
+    int32_t before = core->params[index];
     core->params[index] = value;
     /* The settings the STorM32 applies itself (apply_gimbal_param in the model). */
     switch (eyes_params[index].id) {
@@ -221,6 +240,18 @@ void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
         break;
     case EYES_P_MOTOR_YAW_ON:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_MOTOR, EYES_AXIS_YAW, value);
+        break;
+    /* A new period takes effect at once: the next message one new period from now, none
+     * made up for the periods the old one (or 0, off) left out (section 9). */
+    case EYES_P_ATTITUDE_PERIOD_MS:
+        if (value != before) {
+            core->next_attitude_ns = core->t_ns + (uint64_t)value * NS_PER_MS;
+        }
+        break;
+    case EYES_P_STATUS_PERIOD_MS:
+        if (value != before) {
+            core->next_status_ns = core->t_ns + (uint64_t)value * NS_PER_MS;
+        }
         break;
     default:
         break;
@@ -344,10 +375,7 @@ static void take_reference(eyes_core *core)
 {
     core->frame_is_reference = 0;
     set_reference(core, (unsigned)PARAM(core, FLOW_DREF));
-    if (!core->reference_set) {
-        core->reference_set = 1;
-        eyes_send_status(core);
-    }
+    core->reference_set = 1; /* its STATUS: eyes_status_on_change */
 }
 
 static void sensor_flow(eyes_core *core, unsigned side, int kx, int ky, int32_t *dx,
@@ -488,7 +516,6 @@ static void end_frame(eyes_core *core, uint64_t t_end_ns)
 {
     acquire(core, t_end_ns);
     eyes_sensor_frame frames[EYES_SENSORS];
-    int changed = 0;
     for (unsigned side = 0; side < EYES_SENSORS; side++) {
         eyes_sensor_frame *s = &frames[side];
         uint8_t squal = 0, pixel_sum = 0;
@@ -501,8 +528,7 @@ static void end_frame(eyes_core *core, uint64_t t_end_ns)
         s->pixels = core->pixels[side];
         if (core->timed_out[side]) {
             s->flags = EYES_SENSOR_TIMEOUT;
-            changed |= !core->sensor_dead[side];
-            core->sensor_dead[side] = 1;
+            core->sensor_dead[side] = 1; /* its STATUS: eyes_status_on_change */
         } else {
             s->flags = (uint8_t)((core->sof_seen[side] ? EYES_SENSOR_SOF_SEEN : 0u)
                                  | (core->all_valid[side] ? EYES_SENSOR_ALL_VALID : 0u));
@@ -512,9 +538,6 @@ static void end_frame(eyes_core *core, uint64_t t_end_ns)
     uint32_t frame_id = core->frame_id;
     core->frame_id = frame_id + 1u;
     core->frames_captured++;
-    if (changed) {
-        eyes_send_status(core); /* a sensor stopped answering (STATUS at once, section 9) */
-    }
     int32_t divider = PARAM(core, FRAME_STREAM_DIVIDER);
     if (divider > 0 && frame_id % (uint32_t)divider == 0) {
         eyes_writer w = eyes_tx_writer(core);
@@ -597,6 +620,10 @@ void eyes_init(eyes_core *core, const eyes_config *config, eyes_port *port)
     }
     core->frame_ns = ((uint64_t)config->t1_ns + config->t2_ns) * pixel_count(core)
                      + config->t3_ns;
+    uint32_t stereo_body = EYES_STEREO_PAYLOAD(core->config.width, core->config.height)
+                           + EYES_HEADER_BYTES + EYES_CRC_BYTES;
+    uint32_t budget = EYES_MAX_ENCODED(stereo_body) + 2u + EYES_TX_STREAM_SLACK_BYTES;
+    core->stream_budget = budget < EYES_TX_BUFFER_BYTES ? budget : EYES_TX_BUFFER_BYTES;
     eyes_decoder_init(&core->decoder);
     eyes_rc_reset(&core->rc);
     for (unsigned i = 0; i < eyes_param_count; i++) {
@@ -605,6 +632,7 @@ void eyes_init(eyes_core *core, const eyes_config *config, eyes_port *port)
     apply_speed_limit(core);
     memcpy(core->pid, eyes_default_pid, sizeof(core->pid));
     eyes_storage_boot(core);
+    core->next_attitude_ns = core->next_status_ns = 0; /* both streams start at boot */
     uint8_t mode = config->power_on_mode;
     if (mode == EYES_MODE_IDLE || pixel_count(core) == 0) {
         return;
@@ -673,7 +701,10 @@ static uint64_t next_tick(uint64_t due, uint64_t period, uint64_t t)
 
 void eyes_handle_events(eyes_core *core, uint64_t t_ns)
 {
-    core->t_ns = t_ns;
+    if (t_ns > core->t_ns) {
+        core->t_ns = t_ns; /* a late event is stamped when it is handled, never earlier */
+    }
+    t_ns = core->t_ns;
     if (core->running && frame_end_ns(core) <= t_ns) {
         end_frame(core, frame_end_ns(core));
     }
@@ -694,6 +725,7 @@ void eyes_handle_events(eyes_core *core, uint64_t t_ns)
         eyes_send_status(core);
         core->next_status_ns = next_tick(core->next_status_ns, period, t_ns);
     }
+    eyes_status_on_change(core);
 }
 
 void eyes_receive(eyes_core *core, uint64_t t_ns, const uint8_t *data, size_t length)
@@ -705,17 +737,10 @@ void eyes_receive(eyes_core *core, uint64_t t_ns, const uint8_t *data, size_t le
 void eyes_check_sensors(eyes_core *core, uint64_t t_ns)
 {
     core->t_ns = t_ns;
-    int changed = 0;
     for (unsigned side = 0; side < EYES_SENSORS; side++) {
-        uint8_t dead = eyes_port_sensor_alive(core->port, side) ? 0 : 1;
-        if (dead != core->sensor_dead[side]) {
-            core->sensor_dead[side] = dead;
-            changed = 1;
-        }
+        core->sensor_dead[side] = eyes_port_sensor_alive(core->port, side) ? 0 : 1;
     }
-    if (changed) {
-        eyes_send_status(core);
-    }
+    eyes_status_on_change(core);
 }
 
 void eyes_poll(eyes_core *core)

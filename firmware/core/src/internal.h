@@ -15,9 +15,12 @@
 /* device.c */
 eyes_writer eyes_tx_writer(eyes_core *core);
 /* Frames the payload written through eyes_tx_writer with the next seq and queues it; a
- * droppable message that does not fit behind the UART's backlog is not sent (0). */
+ * droppable (stream) message that would find more than the stream budget queued with it is
+ * not sent (0). */
 int eyes_tx_send(eyes_core *core, uint8_t type, const eyes_writer *payload, int droppable);
 void eyes_send_status(eyes_core *core);
+/* A STATUS when the mode, the flags or an error bit (OVERRUN aside) changed since the last. */
+void eyes_status_on_change(eyes_core *core);
 void eyes_start(eyes_core *core);
 void eyes_stop(eyes_core *core);
 void eyes_arm_reference(eyes_core *core);

@@ -26,9 +26,16 @@
 #ifndef EYES_DUP_MEMORY
 #define EYES_DUP_MEMORY 32
 #endif
-/* Transmit buffer: a STEREO_FRAME that does not fit behind what is queued is dropped. */
+/* Transmit buffer: the port's queue of bytes for the UART (the NUCLEO port's ring). */
 #ifndef EYES_TX_BUFFER_BYTES
 #define EYES_TX_BUFFER_BYTES 4096
+#endif
+/* Streams the line can't carry are thinned, not queued (protocol.md section 9): a STEREO_FRAME
+ * or an ATTITUDE is sent only when, with it, at most one STEREO_FRAME of the sensors and this
+ * many bytes wait in the transmit queue; so an answer, which is never dropped, waits behind
+ * at most that much (A-4), and a period too short for the line never stalls the device. */
+#ifndef EYES_TX_STREAM_SLACK_BYTES
+#define EYES_TX_STREAM_SLACK_BYTES 192
 #endif
 /* Parameters the device can hold (the table has 15 in protocol 1.1). */
 #ifndef EYES_MAX_PARAMS

@@ -90,6 +90,10 @@ typedef struct eyes_core {
     eyes_pid pid[3];
     /* schedules */
     uint64_t next_attitude_ns, next_status_ns;
+    uint32_t stream_budget; /* bytes a stream frame may find queued with it (config.h) */
+    /* what the last STATUS said (a change of any of them sends one at once, section 9) */
+    uint8_t reported_mode, reported_flags;
+    uint16_t reported_errors;
     eyes_rc_line rc;
     /* the readout of the frame in progress */
     uint64_t frame_start_ns;
