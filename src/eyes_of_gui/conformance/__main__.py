@@ -5,8 +5,10 @@
 
 PORT is anything the app opens: a device path, a pty, ``socket://host:port``,
 ``emulator://?...``. Prints one row per rule (id, level, outcome, rule, evidence) and a summary.
-Exit status: 0 no MUST failed, 1 a MUST failed, 2 bad arguments, or a port that can't be opened
-or failed during the run (one line saying which). Runs on the main thread of its own process.
+Exit status: 0 no MUST failed, 1 a MUST failed or most MUST rules were skipped (the summary says
+why), 2 bad arguments, or a port that can't be opened or failed during the run (one line saying
+which), 130 interrupted (Ctrl-C: the device is restored first; a second Ctrl-C skips that).
+Runs on the main thread of its own process.
 """
 
 from __future__ import annotations
@@ -19,10 +21,11 @@ from pathlib import Path
 from urllib.parse import parse_qs, urlsplit
 
 from eyes_of_gui import __version__
+from eyes_of_gui.conformance.frames import printable
 from eyes_of_gui.conformance.host import READ_TIMEOUT_S
 from eyes_of_gui.conformance.report import Report
 from eyes_of_gui.conformance.rules import RULE_IDS
-from eyes_of_gui.conformance.runner import DEFAULT_BAUD, run
+from eyes_of_gui.conformance.runner import DEFAULT_BAUD, InterruptedRunError, run
 from eyes_of_gui.protocol.errors import PortOpenError
 from eyes_of_gui.protocol.transports import open_transport
 
@@ -30,6 +33,7 @@ PROG = "eyes-of-conformance"
 EXIT_OK = 0
 EXIT_MUST_FAILED = 1
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,8 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Check an Eyes OF device against every rule of docs/protocol.md a host "
         "can test. The device is stopped at the end, its parameters and PIDs set back and its "
         "mode brought back; its parameter flash is never written.",
-        epilog="Exit status: 0 no MUST failed, 1 a MUST failed, 2 bad arguments or the port "
-        "can't be used.",
+        epilog="Exit status: 0 no MUST failed, 1 a MUST failed or most MUST rules were "
+        "skipped, 2 bad arguments or the port can't be used, 130 interrupted (the device is "
+        "restored first; Ctrl-C again skips that).",
     )
     parser.add_argument("port", help="device path, COM port, socket://host:port, emulator://?...")
     parser.add_argument("--baud", type=int, default=None,
@@ -99,10 +104,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     try:
         report = run(port, name=args.port, baud=baud, keep_settings=args.keep_settings,
-                     only=only)
+                     only=only, say=_say)
+    except InterruptedRunError as exc:
+        sys.stderr.write(f"{PROG}: {exc.note}\n")
+        return EXIT_INTERRUPTED
     except KeyboardInterrupt:
-        sys.stderr.write(f"{PROG}: interrupted; the device may be left stopped or changed\n")
-        return 130
+        sys.stderr.write(f"{PROG}: interrupted before the device was read: nothing changed\n")
+        return EXIT_INTERRUPTED
     finally:
         port.close()
     _print(report, args.port, baud)
@@ -118,7 +126,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     return report.exit_status()
 
 
+def _say(line: str) -> None:
+    sys.stderr.write(f"{PROG}: {line}\n")
+    sys.stderr.flush()
+
+
 def _print(report: Report, port: str, baud: int) -> None:
+    if report.other_major is not None:
+        sys.stdout.write(f"{PROG}: {port}: {report.other_major}\n")
+        return
     device = report.device
     if device.get("hello_reply", True) is None:
         who = "no HELLO_REPLY"
@@ -126,10 +142,10 @@ def _print(report: Report, port: str, baud: int) -> None:
         who = (f"{device['device_name']}, firmware {device['firmware_version']}, protocol "
                f"{device['protocol']}, {device['sensor']}, capabilities {device['capabilities']}")
     out = sys.stdout
-    out.write(f"{PROG}: {port} at {baud} baud: {who}\n\n")
+    out.write(f"{PROG}: {port} at {baud} baud: {printable(who)}\n\n")
     out.write(report.table() + "\n\n")
     for note in report.notes:
-        out.write(f"{note}\n")
+        out.write(f"{printable(note)}\n")
     out.write(f"{PROG}: {report.summary()}\n")
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import struct
 
+from eyes_of_gui.conformance import frames as wire
 from eyes_of_gui.conformance.host import Exchange, Outgoing
 from eyes_of_gui.conformance.session import Cases, Session, show, shows
 from eyes_of_gui.protocol import framing
@@ -114,6 +115,11 @@ def check_short_payloads(session: Session) -> None:
     cases = Cases()
     outgoing = [_raw(m.MessageType.MOVE, b"\x00\x00", "MOVE, 2 of 3 bytes"),
                 _raw(m.MessageType.HELLO, b"\x01", "HELLO, 1 byte")]
+    if session.has(m.Capability.TRACKING):
+        outgoing.append(_raw(m.MessageType.SET_TRACKING, b"", "SET_TRACKING, 0 of 1 byte"))
+    if session.has(m.Capability.PARAM_INFO):
+        outgoing.append(_raw(m.MessageType.GET_PARAM_INFO, b"\x00", "GET_PARAM_INFO, 1 of 2 "
+                             "bytes"))
     if session.has(m.Capability.PID):
         pid = session.get_pid(0) or (0, 0, 0)
         full = m.SetPid(0, *pid).encode_payload()
@@ -130,7 +136,9 @@ def check_short_payloads(session: Session) -> None:
 
 
 def check_out_of_range(session: Session) -> None:
-    """A-7: PID gains, axes, parameter values, MOVE directions and steps, storage actions."""
+    """A-7: PID gains, axes, parameter values, MOVE directions and steps. PARAM_STORAGE
+    actions are not probed: a firmware that took an unknown action for STORE would write its
+    flash (section 16)."""
     cases = Cases()
     why = session.go(m.DeviceMode.IDLE)
     if why is not None:
@@ -163,8 +171,6 @@ def check_out_of_range(session: Session) -> None:
                  note=f"direction {directions}")
     cases.expect(session.exchange(m.Move(m.Direction.N, 9001)), "NAK OUT_OF_RANGE",
                  note="step 9001")
-    if session.has(m.Capability.PARAM_STORAGE):
-        cases.expect(session.exchange(m.ParamStorage(3)), "NAK OUT_OF_RANGE", note="action 3")
     cases.record(session, "A-7", f"{len(cases.items)} values out of range refused, nothing "
                  "changed")
 
@@ -177,8 +183,13 @@ def _range_params(session: Session) -> list[int]:
 
 
 def check_extra_bytes(session: Session) -> None:
-    """A-8: PING, GET_PARAM, SET_PARAM and GET_PID with bytes after their layout."""
+    """A-8: PING, GET_PARAM, SET_PARAM, GET_PID, SET_PID and MOVE (step 0) with bytes after
+    their layout."""
     cases = Cases()
+    move = session.host.exchange(_raw(m.MessageType.MOVE, m.Move(m.Direction.N, 0)
+                                      .encode_payload() + EXTRA, "MOVE(N, 0) + 3 bytes"))
+    in_tracking = move.nak_code == m.NakCode.BAD_STATE and _tracking(session)
+    cases.add(move.ack or in_tracking, f"MOVE(N, 0) + 3 bytes: {move.outcome}", shows(move))
     cases.expect(session.host.exchange(_raw(m.MessageType.PING, EXTRA, "PING + 3 bytes")), "ACK")
     probe = session.probe_param()
     if probe is not None:
@@ -204,6 +215,13 @@ def check_extra_bytes(session: Session) -> None:
         ok = got.ack and isinstance(reply, m.PidValues) and reply.axis == 0 and \
             (reply.kp_centi, reply.ki, reply.kd_tenthousandths) == pid
         cases.add(ok, f"GET_PID(0) + 3 bytes: {got.outcome}", shows(got))
+        if pid is not None:
+            put = session.host.exchange(_raw(m.MessageType.SET_PID, m.SetPid(0, *pid)
+                                             .encode_payload() + EXTRA, "SET_PID + 3 bytes"))
+            reply = put.reply
+            ok = put.ack and isinstance(reply, m.PidValues) and \
+                (reply.kp_centi, reply.ki, reply.kd_tenthousandths) == pid
+            cases.add(ok, f"SET_PID(0, {pid}) + 3 bytes: {put.outcome}", shows(put))
     cases.record(session, "A-8", f"{len(cases.items)} commands with 3 bytes more carried out "
                  "as without them")
 
@@ -225,6 +243,10 @@ def check_counter(session: Session) -> None:
         session.skip("A-9", "no STATUS with mode STREAMING after START")
         return
     ping = session.exchange(m.Ping())
+    dropped = m.GetParam(m.ParamId.SPEED_LIMIT_DPS).encode_payload()
+    seq = session.host.next_seq()
+    session.host.send_wire(wire.bad_crc(m.MessageType.GET_PARAM, dropped, seq), seq,
+                           m.MessageType.GET_PARAM, 0, "GET_PARAM (bad CRC, not to count)")
     sent = [ping,
             session.exchange(m.Ping(), seq=ping.seq, flags=framing.FLAG_RETRANSMIT),
             session.host.exchange(_raw(UNKNOWN_TYPE, b"", f"type 0x{UNKNOWN_TYPE:02X}")),
@@ -240,5 +262,14 @@ def check_counter(session: Session) -> None:
     counted = last.message.commands_received - first.message.commands_received  # type: ignore
     session.record("A-9", counted == frames,
                    f"commands_received went up by {counted} for {frames} answered frames (a "
-                   "PING, its retransmission, an unknown type, a short GET_PARAM, STOP)",
+                   "PING, its retransmission, an unknown type, a short GET_PARAM, STOP; a "
+                   "bad-CRC frame not counted)",
                    [show(first), *shows(sent[1])[:1], show(last)])
+
+
+def _tracking(session: Session) -> bool:
+    """Whether the last STATUS says TRACKING (MOVE is refused there, section 8)."""
+    for frame in reversed(session.host.received):
+        if isinstance(frame.message, m.Status):
+            return frame.message.mode == m.DeviceMode.TRACKING
+    return False

@@ -2,9 +2,10 @@
 
 Each broken frame (another version nibble, a bad CRC, invalid COBS, a frame cut short) carries
 a SET_PARAM that would change a parameter, so that GET_PARAM shows whether it was carried out;
-a PING follows it, whose ACK shows the device is listening again (F-6), and the wait for that
-ACK also gives a late answer to the broken frame time to show up. Garbage is seeded: the same
-bytes every run.
+a PING follows it, whose ACK to its first transmission shows the device is listening again
+(F-6: a PING answered only when retransmitted was lost), and the wait for that ACK also gives a
+late answer to the broken frame time to show up. Frames of version 0 and 2 are both tried
+(F-4). Garbage is seeded: the same bytes every run.
 """
 
 from __future__ import annotations
@@ -27,6 +28,15 @@ def _answers(session: Session, sent: Sent) -> list[Received]:
             if isinstance(f.message, (m.Ack, m.Nak)) and f.message.command_seq == sent.seq]
 
 
+def _listening(follow: Cases, after: str, ping: Exchange) -> None:
+    """F-6's case: the PING after ``after`` ACKed at its first transmission."""
+    first = ping.ack and len(ping.sends) == 1
+    text = f"PING after {after}: {ping.outcome}"
+    if ping.ack and not first:
+        text += f" only at transmission {len(ping.sends)}: the first was lost"
+    follow.add(first, text, shows(ping))
+
+
 def _broken(session: Session, cases: Cases, follow: Cases | None, make: str,
             probe: tuple[int, int, int, int] | None) -> None:
     """Send one broken frame (``make`` names its ``frames`` builder), then a PING."""
@@ -35,8 +45,8 @@ def _broken(session: Session, cases: Cases, follow: Cases | None, make: str,
         type_id, payload = m.MessageType.SET_PARAM, m.SetParam(probe[0], probe[2]).encode_payload()
     else:
         type_id, payload = m.MessageType.PING, b""
-    builder = {"version": frames.other_version, "crc": frames.bad_crc,
-               "cobs": frames.bad_cobs}[make]
+    builder = {"version": frames.other_version, "version 0": frames.version_zero,
+               "crc": frames.bad_crc, "cobs": frames.bad_cobs}[make]
     sent = session.host.send_wire(builder(type_id, payload, seq), seq, type_id, 0,
                                   f"{frames.type_name(type_id)} ({make} broken)")
     ping = session.exchange(m.Ping())
@@ -51,14 +61,16 @@ def _broken(session: Session, cases: Cases, follow: Cases | None, make: str,
         cases.add(value == probe[1], f"{sent.what}: parameter {probe[0]} is {value}"
                   + ("" if value == probe[1] else f", was {probe[1]}: carried out"), evidence)
     if follow is not None:
-        follow.add(ping.ack, f"PING after {sent.what}: {ping.outcome}", shows(ping))
+        _listening(follow, sent.what, ping)
 
 
 def check_other_version(session: Session) -> None:
-    """F-4: a good frame of version 2 is neither answered nor carried out."""
+    """F-4: good frames of version 2 and 0 are neither answered nor carried out."""
     cases = Cases()
-    _broken(session, cases, None, "version", session.probe_param())
-    cases.record(session, "F-4", "a version-2 frame with a good CRC was dropped")
+    probe = session.probe_param()
+    for make in ("version", "version 0"):
+        _broken(session, cases, None, make, probe)
+    cases.record(session, "F-4", "frames of version 2 and 0 with a good CRC were dropped")
 
 
 def check_broken_frames(session: Session) -> None:
@@ -80,7 +92,7 @@ def check_broken_frames(session: Session) -> None:
     for what, data, seq in junk:
         sent = session.host.send_wire(data, seq or 0, cut.TYPE_ID if seq else 0, 0, what)
         ping = session.exchange(m.Ping())
-        f6.add(ping.ack, f"PING after {what}: {ping.outcome}", [show(sent), *shows(ping)])
+        _listening(f6, what, ping)
         if seq is not None:
             session.host.run_for(0.05)
             answered = _answers(session, sent)

@@ -1,10 +1,12 @@
 """The device's parameters: finding them (``discover``) and checking P-1 .. P-4.
 
 ``discover`` reads the device's own list (GET_PARAM_INFO, 1.1) or, without it, GET_PARAM of
-every id in the spec's table; the runner saves what it finds and sets it back at the end. P-4
-sends PARAM_STORAGE LOAD and DEFAULTS only, never STORE: LOAD answering STORAGE_ERROR (a blank
-flash) passes when it changed nothing, and a second LOAD after DEFAULTS shows that DEFAULTS left
-the flash as it was.
+every id in the spec's table; the runner saves what it finds and sets it back at the end. The
+list is walked to its count (a u16: no cap of the tester's own). P-3 also holds each entry's
+range to what SET_PARAM does: its min and max accepted, min - 1 and max + 1 refused. P-4 sends
+PARAM_STORAGE LOAD and DEFAULTS only, never STORE: LOAD answering STORAGE_ERROR (a blank flash)
+passes when it changed nothing, every parameter is put off its default before DEFAULTS, and a
+second LOAD after DEFAULTS shows that DEFAULTS left the flash as it was.
 """
 
 from __future__ import annotations
@@ -12,8 +14,8 @@ from __future__ import annotations
 from eyes_of_gui.conformance.session import Cases, ParamSpec, Session, shows
 from eyes_of_gui.protocol import messages as m
 
-MAX_PARAMS = 256
-"""A PARAM_INFO count above this is not believed (the walk stops there)."""
+LIMP = {m.ParamId.MOTOR_PITCH_ON, m.ParamId.MOTOR_ROLL_ON, m.ParamId.MOTOR_YAW_ON}
+"""Parameters never changed by P-3 and P-4: 0 switches a motor off (the gimbal goes limp)."""
 
 
 def discover(session: Session) -> dict[int, int]:
@@ -23,7 +25,7 @@ def discover(session: Session) -> dict[int, int]:
     if session.has(m.Capability.PARAM_INFO):
         first = session.exchange(m.GetParamInfo(0)).reply
         count = first.count if isinstance(first, m.ParamInfo) else 0
-        for index in range(min(count, MAX_PARAMS)):
+        for index in range(count):
             info = first if index == 0 else session.exchange(m.GetParamInfo(index)).reply
             if not isinstance(info, m.ParamInfo):
                 continue
@@ -93,7 +95,7 @@ def check_param_list(session: Session) -> None:
         cases.add(False, f"GET_PARAM_INFO(0): {first.outcome}, no PARAM_INFO", shows(first))
         cases.record(session, "P-3", "")
         return
-    count = min(first.reply.count, MAX_PARAMS)
+    count = first.reply.count
     seen: set[int] = set()
     for index in range(count):
         exchange = first if index == 0 else session.exchange(m.GetParamInfo(index))
@@ -106,12 +108,33 @@ def check_param_list(session: Session) -> None:
         value = session.get_param(info.param_id)
         if value != info.value:
             problems.append(f"GET_PARAM says {value}, PARAM_INFO {info.value}")
+        elif info.param_id not in LIMP:
+            problems += _range_problems(session, info)
         cases.add(not problems, f"entry {index} ({info.name}, id {info.param_id}): "
                   + "; ".join(problems), shows(exchange))
     cases.expect(session.exchange(m.GetParamInfo(count)), "NAK OUT_OF_RANGE",
                  note=f"index {count} = count")
     cases.record(session, "P-3", f"{count} entries, distinct ids, ranges hold, GET_PARAM agrees, "
                  "index count NAKed OUT_OF_RANGE")
+
+
+def _range_problems(session: Session, info: m.ParamInfo) -> list[str]:
+    """SET_PARAM against the entry's range: min and max accepted and in force, min - 1 and
+    max + 1 NAKed OUT_OF_RANGE; the value set back after."""
+    problems = []
+    for value in (info.minimum, info.maximum):
+        put = session.exchange(m.SetParam(info.param_id, value))
+        reply = put.reply
+        if not put.ack or not isinstance(reply, m.ParamValue) or reply.value != value:
+            problems.append(f"SET_PARAM {value} (in its range): {put.outcome}, in force "
+                            f"{getattr(reply, 'value', None)}")
+    for value in (info.minimum - 1, info.maximum + 1):
+        if -(2 ** 31) <= value < 2 ** 31:
+            put = session.exchange(m.SetParam(info.param_id, value))
+            if put.nak_code != m.NakCode.OUT_OF_RANGE:
+                problems.append(f"SET_PARAM {value} (out of its range): {put.outcome}")
+    session.exchange(m.SetParam(info.param_id, info.value))
+    return problems
 
 
 def _entry_problems(info: m.ParamInfo, index: int, count: int, seq: int, seen: set[int]
@@ -157,11 +180,7 @@ def check_storage(session: Session) -> None:
         cases.add(stored == before and _pids(session) == pids,
                   "LOAD of a blank flash " + ("changed nothing" if stored == before else
                                               "changed parameters"), shows(load))
-    if probe is not None:
-        param_id, _now, a, b = probe
-        default = session.device.params[param_id].default
-        other = next((v for v in (a, b) if v not in (default, stored.get(param_id))), a)
-        session.exchange(m.SetParam(param_id, other))
+    moved = _off_defaults(session, stored)
     reset = session.exchange(m.ParamStorage(m.StorageAction.DEFAULTS))
     cases.expect(reset, "ACK", note="DEFAULTS")
     now = read_all(session)
@@ -182,7 +201,24 @@ def check_storage(session: Session) -> None:
                      "the first LOAD gave (DEFAULTS touched the flash?)"), shows(again))
     cases.record(session, "P-4", ("blank flash: LOAD NAKed STORAGE_ERROR changing nothing; "
                                   if blank else "LOAD put the stored values in force; ")
-                 + f"DEFAULTS gave {len(now)} defaults; LOAD again as before")
+                 + f"DEFAULTS gave {len(now)} defaults ({moved} put off theirs first); LOAD "
+                 "again as before")
+
+
+def _off_defaults(session: Session, values: dict[int, int | None]) -> int:
+    """Put every parameter but the motors' at a value other than its default (and other than
+    ``values``' where it can), so DEFAULTS must reset each; how many were moved."""
+    moved = 0
+    for param_id, spec in session.device.params.items():
+        if param_id in LIMP:
+            continue
+        choices = [v for v in (spec.default + 1, spec.default - 1)
+                   if spec.minimum <= v <= spec.maximum]
+        choice = next((v for v in choices if v != values.get(param_id)), None)
+        choice = choices[0] if choice is None and choices else choice
+        if choice is not None and session.exchange(m.SetParam(param_id, choice)).ack:
+            moved += 1
+    return moved
 
 
 def _pids(session: Session) -> list[tuple[int, int, int] | None]:

@@ -2,19 +2,21 @@
 
 Nothing is sent for these: every frame received since the port was opened is looked at once
 the other checks are done (so the restore's traffic counts too). Sequence numbers allow a gap
-only where the host received a run it could not read (a frame damaged on the way).
+only where the host received a run it could not read (a frame damaged on the way). Without
+frames to judge (a silent port, or one flooding bytes without a zero) each rule is skipped,
+never passed; intact frames larger than the host's decoder takes count as intact.
 """
 
 from __future__ import annotations
 
 import math
 
-from eyes_of_gui.conformance.host import Received
+from eyes_of_gui.conformance.host import TOO_LARGE, Received
 from eyes_of_gui.conformance.rules import MUST, SHOULD
 from eyes_of_gui.conformance.session import Session, show
 from eyes_of_gui.protocol import messages as m
 
-INTACT = (None, "unknown type", "bad payload")
+INTACT = (None, "unknown type", "bad payload", TOO_LARGE)
 """Problems of frames whose CRC and version are right (the device numbered them)."""
 EULER_TOLERANCE_DEG = 0.5
 NORM_TOLERANCE = 1e-3
@@ -22,6 +24,13 @@ NORM_TOLERANCE = 1e-3
 
 def check_passive(session: Session) -> None:
     frames = session.host.received
+    if not frames:
+        for rule_id in ("F-1", "F-2"):
+            session.skip(rule_id, f"no frame arrived ({session.host.sync_bytes} bytes without "
+                         "a zero): nothing to judge")
+    if not any(f.problem in INTACT for f in frames):
+        for rule_id in ("F-3", "Q-1", "Q-3"):
+            session.skip(rule_id, "no intact frame arrived: nothing to judge")
     _delimiters(session, frames)
     _crc(session, frames)
     _reserved_bits(session, frames)
@@ -35,6 +44,9 @@ def check_passive(session: Session) -> None:
 def _delimiters(session: Session, frames: list[Received]) -> None:
     bad = [f for f in frames if f.leading_zero is False]
     judged = sum(1 for f in frames if f.leading_zero is not None)
+    if not judged:
+        session.skip("F-1", "fewer than two frames arrived: nothing to judge")
+        return
     session.record("F-1", not bad, f"{len(bad)} of {judged} frames not between two zeros"
                    if bad else f"{judged} frames, each between zero bytes",
                    [show(f) for f in bad[:2]])
@@ -69,7 +81,9 @@ def _sequence(session: Session, frames: list[Received]) -> None:
             if not 1 <= step <= 1 + unreadable:
                 bad.append((previous, frame))
         previous, unreadable = frame, 0
-    if bad:
+    if intact < 2:
+        session.skip("Q-1", f"{intact} intact frame(s): no sequence to judge")
+    elif bad:
         first, second = bad[0]
         session.record("Q-1", False, f"{len(bad)} jumps in the device's seq, the first "
                        f"{first.seq} -> {second.seq}", [show(first), show(second)])

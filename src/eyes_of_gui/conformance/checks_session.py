@@ -40,6 +40,23 @@ def handshake(session: Session) -> Exchange:
     return exchange
 
 
+def other_major(session: Session) -> str | None:
+    """The line to say when the handshake shows a device of another major version (its
+    HELLO_REPLY, or its NAK VERSION_MISMATCH carrying its version), else None."""
+    exchange = session.hello_exchange
+    reply = session.device.hello
+    answer = exchange.answer.message if exchange is not None and exchange.answer else None
+    if reply is not None and reply.protocol_major != m.PROTOCOL_MAJOR:
+        major, minor = reply.protocol_major, reply.protocol_minor
+    elif isinstance(answer, m.Nak) and answer.code == m.NakCode.VERSION_MISMATCH \
+            and answer.device_major not in (None, m.PROTOCOL_MAJOR):
+        major, minor = answer.device_major, answer.device_minor
+    else:
+        return None
+    return (f"the device speaks protocol {major}.{minor}, another major version: this tester "
+            f"checks protocol {m.PROTOCOL_MAJOR}.x devices (update the tester or the device)")
+
+
 def check_hello(session: Session) -> None:
     """H-1 and H-2 from the handshake."""
     exchange = session.hello_exchange
@@ -79,10 +96,12 @@ def check_version_mismatch(session: Session) -> None:
         cases.add(not refused.replies, f"{len(refused.replies)} HELLO_REPLY to a HELLO of "
                   "major 2, expected none", shows(refused))
         nak = refused.answer.message if refused.answer is not None else None
-        if session.minor >= 1 and isinstance(nak, m.Nak):
-            cases.add(nak.device_major == m.PROTOCOL_MAJOR and nak.device_minor is not None,
+        hello_reply = session.device.hello
+        if session.minor >= 1 and isinstance(nak, m.Nak) and hello_reply is not None:
+            mine = (hello_reply.protocol_major, hello_reply.protocol_minor)
+            cases.add((nak.device_major, nak.device_minor) == mine,
                       f"NAK carries device version {nak.device_major}.{nak.device_minor}, "
-                      "expected 1.x (1.1)", shows(refused))
+                      f"HELLO_REPLY said {mine[0]}.{mine[1]}", shows(refused))
         cases.expect(session.exchange(m.Ping()), "NAK VERSION_MISMATCH",
                      note="a PING while refused")
         if probe is not None:

@@ -42,6 +42,11 @@ def other_version(type_id: int, payload: bytes, seq: int, version: int = 2) -> b
     return b"\x00" + cobs.encode(body(type_id, payload, seq, version=version)) + b"\x00"
 
 
+def version_zero(type_id: int, payload: bytes, seq: int) -> bytes:
+    """A frame whose version nibble is 0, with a good CRC."""
+    return other_version(type_id, payload, seq, version=0)
+
+
 def bad_crc(type_id: int, payload: bytes, seq: int) -> bytes:
     """A frame whose CRC-32 has its lowest bit flipped."""
     data = bytearray(body(type_id, payload, seq))
@@ -126,6 +131,14 @@ _DESCRIBERS: dict[type, Callable[[Any], str]] = {
                            f"{a.quat_y:.4f},{a.quat_z:.4f}) pitch {a.pitch_cdeg} roll "
                            f"{a.roll_cdeg} yaw {a.yaw_cdeg}"),
 }
+
+
+def printable(text: str) -> str:
+    """``text`` safe for a terminal: control characters (an ANSI escape's ESC included) and
+    other unprintable ones as ``\\xNN`` / ``\\uNNNN``, so a device's name can't drive it."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else ascii(c)[1:-1] for c in text)
 
 
 def _code_name(code: int) -> str:

@@ -8,12 +8,16 @@ the ACK or NAK of its seq, retransmitting with ``FLAG_RETRANSMIT`` as the spec's
 
 Waits are measured in device time (the newest ``t_us`` of STATUS, ATTITUDE, FLOW or
 STEREO_FRAME seen), with the wall clock as a cap, so they hold when an emulator runs faster than
-real time. PARAM_STORAGE STORE is refused here, whoever asks: it would overwrite the user's flash.
+real time. A frame larger than the decoder takes but intact (its CRC and version right) is
+kept as ``TOO_LARGE``, with its body, for the rules on sizes. PARAM_STORAGE of anything but LOAD
+and DEFAULTS is refused here, whoever asks: STORE, or an action a firmware might take for it,
+would overwrite the user's flash.
 """
 
 from __future__ import annotations
 
 import time
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 
@@ -29,6 +33,10 @@ ANSWER_WAITS_S = (0.25, 0.5, 1.0)
 """How long ``exchange`` waits for the answer of each transmission (three in all)."""
 SILENT_AFTER = 5
 """Exchanges in a row without any answer after which the device counts as gone."""
+
+
+TOO_LARGE = "too large"
+"""The problem of an intact frame beyond the decoder's largest payload."""
 
 
 class DeviceSilentError(Exception):
@@ -238,7 +246,7 @@ class Host:
             if after[0] > before[0]:
                 problem = "bad CRC"
             elif after[2] > before[2]:
-                problem = "oversize"
+                problem = TOO_LARGE if _intact(body) else "oversize"
             elif body is None:
                 problem = "invalid COBS"
             elif len(body) < 8:
@@ -365,11 +373,22 @@ class Host:
         return result
 
 
+def _intact(body: bytes | None) -> bool:
+    """A body of version 1 whose CRC is right."""
+    return body is not None and len(body) >= 8 and body[0] >> 4 == 1 and \
+        zlib.crc32(body[:-4]) == int.from_bytes(body[-4:], "little")
+
+
+SAFE_STORAGE = (m.StorageAction.LOAD, m.StorageAction.DEFAULTS)
+"""The only PARAM_STORAGE actions that leave the host."""
+
+
 def _refuse_store(wire: bytes) -> None:
-    """Never let PARAM_STORAGE STORE (or one a device might read as STORE) out."""
+    """Never let PARAM_STORAGE STORE, or any action a firmware might take for it, out."""
     for run in wire.split(b"\x00"):
         data = decode_body(run) if run else None
         if data is not None and len(data) >= 8 and data[1] == m.MessageType.PARAM_STORAGE:
             payload = data[4:-4]
-            if not payload or payload[0] == m.StorageAction.STORE:
-                raise ValueError("the conformance tester never sends PARAM_STORAGE STORE")
+            if len(payload) != 1 or payload[0] not in SAFE_STORAGE:
+                raise ValueError("the conformance tester sends PARAM_STORAGE LOAD and DEFAULTS "
+                                 "only, never STORE or an action a device might take for it")

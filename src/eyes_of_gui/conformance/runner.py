@@ -5,8 +5,11 @@ returns the ``Report``. The checks run in the order of ``CHECKS``, each setting 
 needs, so one failure does not cascade; the ones that only look at what arrived run last. At the
 end the device is stopped, its parameters and PIDs are set back to what they were (unless
 ``keep_settings``) and the mode it was in is brought back (FLOW and TRACKING with a new
-reference). A device that stops answering, or a port that fails, ends the active checks early;
-what is left is skipped with the reason.
+reference); also when the run is interrupted (Ctrl-C: ``InterruptedRunError`` is raised after the
+restore, and a second Ctrl-C skips the restore, saying so). A device that stops answering, or
+a port that fails, ends the active checks early; what is left is skipped with the reason. A
+device whose HELLO_REPLY (or VERSION_MISMATCH NAK) gives another major version is checked on
+nothing but H-2: one line says so.
 """
 
 from __future__ import annotations
@@ -29,10 +32,20 @@ from eyes_of_gui.conformance import (
 from eyes_of_gui.conformance.host import DeviceSilentError, Host, PortLostError
 from eyes_of_gui.conformance.report import Report
 from eyes_of_gui.conformance.rules import HOST_ONLY, RULE_IDS, RULES
-from eyes_of_gui.conformance.session import Session
+from eyes_of_gui.conformance.session import Session, shows
 from eyes_of_gui.protocol import messages as m
 
 DEFAULT_BAUD = 921_600
+RUN_STATUS_PERIOD_MS = 200
+"""STATUS_PERIOD_MS for the run when the device has it at 0 (set back at the end)."""
+
+
+class InterruptedRunError(Exception):
+    """The run was stopped by Ctrl-C; ``note`` says what was restored (or that it was not)."""
+
+    def __init__(self, note: str) -> None:
+        super().__init__(note)
+        self.note = note
 
 
 @dataclass(frozen=True)
@@ -84,17 +97,25 @@ class Saved:
 
 
 def run(port: serial.SerialBase, *, name: str = "", baud: int = DEFAULT_BAUD,
-        keep_settings: bool = False, only: Collection[str] | None = None) -> Report:
-    """Check the device on ``port`` against the rules ``only`` names (all by default)."""
+        keep_settings: bool = False, only: Collection[str] | None = None,
+        say: Callable[[str], None] | None = None) -> Report:
+    """Check the device on ``port`` against the rules ``only`` names (all by default).
+
+    ``say`` gets a line at once when a Ctrl-C starts the restore (the CLI prints it).
+    """
     started = time.monotonic()
     selected = set(only) if only else set(RULE_IDS)
     session = Session(Host(port), selected)
     session.baud = baud
     notes: list[str] = []
     ended: str | None = None
+    saved = Saved()
     try:
         checks_session.handshake(session)
-        saved = _save(session)
+        other = checks_session.other_major(session)
+        if other is not None:
+            return _other_major(session, name, other, started)
+        _save(session, saved)
         for check in CHECKS:
             if ended is None and session.wants(*check.ids):
                 ended = _attempt(session, check)
@@ -103,6 +124,17 @@ def run(port: serial.SerialBase, *, name: str = "", baud: int = DEFAULT_BAUD,
                     session.skip(rule_id, ended)
         notes.append(_restore(session, saved, keep_settings) if ended is None else
                      f"settings not restored: {ended}")
+    except KeyboardInterrupt:
+        if say is not None:
+            say("interrupted: restoring what the device had (Ctrl-C again to skip that)")
+        try:
+            note = _restore(session, saved, keep_settings)
+        except KeyboardInterrupt:
+            note = "interrupted again: settings not restored; the device may be left stopped " \
+                   "or changed"
+        except (PortLostError, DeviceSilentError) as exc:
+            note = f"interrupted: settings not restored: {exc}"
+        raise InterruptedRunError(note) from None
     except PortLostError as exc:
         ended = f"the port failed: {exc}"
         notes.append(ended)
@@ -123,6 +155,20 @@ def run(port: serial.SerialBase, *, name: str = "", baud: int = DEFAULT_BAUD,
                   notes, lost)
 
 
+def _other_major(session: Session, name: str, line: str, started: float) -> Report:
+    """The report of a device of another major version: H-2 fails, nothing else is checked."""
+    hello = session.hello_exchange
+    session.record("H-2", False, line, shows(hello) if hello is not None else [])
+    for rule_id in RULE_IDS:
+        session.skip(rule_id, line)
+    for entry in RULES:
+        session.skip(entry.rule_id, line, entry.level)
+    report = Report(name, session.device.summary(), session.results,
+                    time.monotonic() - started, [line])
+    report.other_major = line
+    return report
+
+
 def _attempt(session: Session, check: Check) -> str | None:
     """Run one check; why the run can't go on, or None."""
     try:
@@ -132,21 +178,36 @@ def _attempt(session: Session, check: Check) -> str | None:
     return None
 
 
-def _save(session: Session) -> Saved:
-    saved = Saved()
-    status = session.host.wait_for(lambda f: isinstance(f.message, m.Status), 1.5)
-    if status is not None:
-        saved.mode = status.message.mode  # type: ignore[union-attr]
-    saved.params = checks_params.discover(session)
+def _save(session: Session, saved: Saved) -> None:
+    """What the device has now into ``saved`` (filled as it is read, so that an interrupted
+    run restores what it had read). A STATUS_PERIOD_MS of 0 (STATUS only on a change, a legal
+    setting) is set to ``RUN_STATUS_PERIOD_MS`` for the run: the checks read modes from STATUS."""
+    saved.params.update(checks_params.discover(session))
     period = saved.params.get(m.ParamId.STATUS_PERIOD_MS)
+    if period == 0 and session.exchange(m.SetParam(m.ParamId.STATUS_PERIOD_MS,
+                                                   RUN_STATUS_PERIOD_MS)).ack:
+        period = RUN_STATUS_PERIOD_MS
     if period:
         session.status_period_s = min(period, 2000) / 1000
+    status = _last_status(session)
+    if status is None:
+        found = session.host.wait_for(lambda f: isinstance(f.message, m.Status),
+                                      max(1.5, 2 * session.status_period_s))
+        status = found.message if found is not None else None  # type: ignore[assignment]
+    if status is not None:
+        saved.mode = status.mode
     if session.has(m.Capability.PID):
         for axis in range(3):
             gains = session.get_pid(axis)
             if gains is not None:
                 saved.pids[axis] = gains
-    return saved
+
+
+def _last_status(session: Session) -> m.Status | None:
+    for frame in reversed(session.host.received):
+        if isinstance(frame.message, m.Status):
+            return frame.message
+    return None
 
 
 def _restore(session: Session, saved: Saved, keep_settings: bool) -> str:
@@ -154,12 +215,14 @@ def _restore(session: Session, saved: Saved, keep_settings: bool) -> str:
     session.exchange(m.Stop())
     done = []
     if not keep_settings:
-        failed = [pid for pid, value in saved.params.items()
-                  if not session.exchange(m.SetParam(pid, value)).ack]
-        failed += [f"PID {axis}" for axis, gains in saved.pids.items()
-                   if not session.exchange(m.SetPid(axis, *gains)).ack]
-        done.append(f"{len(saved.params)} parameters and {len(saved.pids)} PID axes set back"
-                    + (f" (refused: {failed})" if failed else ""))
+        refused = [pid for pid, value in saved.params.items()
+                   if not session.exchange(m.SetParam(pid, value)).ack]
+        axes = [axis for axis, gains in saved.pids.items()
+                if not session.exchange(m.SetPid(axis, *gains)).ack]
+        done.append(f"{len(saved.params) - len(refused)} of {len(saved.params)} parameters and "
+                    f"{len(saved.pids) - len(axes)} of {len(saved.pids)} PID axes set back"
+                    + (f"; refused: parameters {refused}" if refused else "")
+                    + (f"; refused: PID axes {axes}" if axes else ""))
     else:
         done.append("parameters and PIDs left as the checks left them (--keep-settings)")
     if saved.mode in (m.DeviceMode.STREAMING, m.DeviceMode.FLOW, m.DeviceMode.TRACKING):
