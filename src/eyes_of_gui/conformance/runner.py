@@ -28,6 +28,7 @@ from eyes_of_gui.conformance import (
     checks_passive,
     checks_session,
     checks_streams,
+    checks_timing,
 )
 from eyes_of_gui.conformance.host import DeviceSilentError, Host, PortLostError
 from eyes_of_gui.conformance.report import Report
@@ -80,6 +81,9 @@ CHECKS: tuple[Check, ...] = (
     Check(("H-4",), checks_session.check_hello_keeps_state),
     Check(("A-9",), checks_commands.check_counter),
     Check(("T-1", "T-2", "V-1"), checks_streams.check_streams),
+    Check(("T-3",), checks_timing.check_period_changes),
+    Check(("T-4",), checks_timing.check_error_status),
+    Check(("T-5",), checks_timing.check_overload),
     Check(("A-4",), checks_streams.check_answer_time),
     Check(("P-4",), checks_params.check_storage),
 )
