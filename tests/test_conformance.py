@@ -1,5 +1,7 @@
-"""``eyes-of-conformance``: the emulator keeps the spec's rules, each of issue 13's six violations
-is caught when a firmware double injects it, the device is left as found, and the command line.
+"""``eyes-of-conformance``: the emulator keeps the spec's rules; a mutation table of injected
+violations (each a ``conformance_doubles`` tap between the tester and the emulator) against the
+rules that must flag them; correct devices that must pass; hostile devices; Ctrl-C; the device
+left as found; the command line.
 
 The runs use ``emulator://?seed=1&speed=max``: the tester judges device time, so a run takes a
 fraction of a second and is the same every time.
@@ -8,36 +10,48 @@ fraction of a second and is the same every time.
 from __future__ import annotations
 
 import json
+import os
 import re
+import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from conformance_doubles import DOUBLES
+from conformance_doubles import (
+    CORRECT,
+    ESCAPED_NAME,
+    MUTATIONS,
+    AnswersOnlyHello,
+    Double,
+    FloodingPort,
+    MajorTwo,
+    MoveInTracking,
+    RefusesEverySetParam,
+    SilentPort,
+    Tap,
+)
 from eyes_of_gui.conformance import frames
-from eyes_of_gui.conformance.__main__ import line_baud, main
+from eyes_of_gui.conformance.__main__ import _print, line_baud, main
 from eyes_of_gui.conformance.checks_passive import attitude_problem, euler_quaternion
 from eyes_of_gui.conformance.checks_streams import flow_problems
 from eyes_of_gui.conformance.host import Host, Outgoing
-from eyes_of_gui.conformance.report import FAIL, SKIP, Report
-from eyes_of_gui.conformance.rules import HOST_ONLY, NEW_IN_1_1, RULE_IDS
+from eyes_of_gui.conformance.report import FAIL, PASS, SKIP, Report
+from eyes_of_gui.conformance.rules import HOST_ONLY, MUST, NEW_IN_1_1, RULE_IDS
 from eyes_of_gui.conformance.runner import run
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.protocol.transports import open_transport
 
 EMULATOR = "emulator://?seed=1&speed=max"
 SPEC = Path(__file__).resolve().parents[1] / "docs" / "protocol.md"
-KNOWN_EMULATOR_FAILURES: set[str] = set()
-"""Rules the emulator breaks today, found by the tester: it ACKs a HELLO whose host name has 65
-bytes (``protocol.wire.unpack_text`` reads any count). Empty this when the model is fixed."""
 
 
-def _run(url: str = EMULATOR, **options: object) -> Report:
+def _run(url: str = EMULATOR, double: type[Double] | None = None, **options: object) -> Report:
     port = open_transport(url)
+    wrapped = Tap(port, double()) if double is not None else port
     try:
-        return run(port, name=url, **options)  # type: ignore[arg-type]
+        return run(wrapped, name=url, **options)  # type: ignore[arg-type]
     finally:
         port.close()
 
@@ -57,29 +71,149 @@ def test_every_rule_id_of_the_spec_has_a_check():
 
 
 def test_the_emulator_keeps_every_rule(emulator_report):
-    assert _ids(emulator_report, FAIL) == KNOWN_EMULATOR_FAILURES
+    assert _ids(emulator_report, FAIL) == set()
     assert _ids(emulator_report, SKIP) == set(HOST_ONLY)
     assert {r.rule_id for r in emulator_report.results} == set(RULE_IDS)
     assert emulator_report.device["protocol"] == "1.1"
-    assert all(r.evidence for r in emulator_report.results if r.outcome == FAIL)
+    assert emulator_report.exit_status() == 0
 
 
 def test_a_1_0_device_is_not_held_to_what_1_1_added():
     report = _run(EMULATOR + "&protocol=1.0")
     assert _ids(report, SKIP) == set(HOST_ONLY) | set(NEW_IN_1_1)
-    assert _ids(report, FAIL) == KNOWN_EMULATOR_FAILURES
+    assert _ids(report, FAIL) == set()
     assert report.device["protocol"] == "1.0"
 
 
-@pytest.mark.parametrize("name", sorted(DOUBLES))
-def test_each_violation_is_caught(name, monkeypatch):
-    double = DOUBLES[name]
-    double.patch(monkeypatch)
-    report = _run()
-    assert _ids(report, FAIL) - KNOWN_EMULATOR_FAILURES == {double.rule_id}
+@pytest.mark.parametrize("name", sorted(MUTATIONS))
+def test_each_injected_violation_is_flagged_by_its_rule(name):
+    double, rule_ids = MUTATIONS[name]
+    report = _run(double=double)
+    failed = {r.rule_id for r in report.results if r.outcome == FAIL and r.level == MUST}
+    assert failed == rule_ids
     assert report.exit_status() == 1
-    row = next(r for r in report.results if r.rule_id == double.rule_id)
-    assert any(line.startswith(">") for line in row.evidence)
+    for row in report.results:
+        if row.rule_id in rule_ids and row.outcome == FAIL:
+            assert row.evidence and row.explanation
+
+
+@pytest.mark.parametrize("name", sorted(CORRECT))
+def test_a_correct_device_passes(name):
+    report = _run(double=CORRECT[name])
+    assert _ids(report, FAIL) == set()
+    assert _ids(report, SKIP) == set(HOST_ONLY)
+    assert report.exit_status() == 0
+
+
+def test_a_device_with_257_parameters_is_walked_to_the_end():
+    report = _run(double=CORRECT["257 parameters"], only=["P-3"])
+    row = next(r for r in report.results if r.rule_id == "P-3")
+    assert row.outcome == PASS and row.explanation.startswith("257 entries")
+
+
+@pytest.mark.parametrize("query", ["&mode=tracking", "&mode=idle"])
+def test_a_device_booted_elsewhere_is_left_as_it_booted(query):
+    port = open_transport(EMULATOR + query)
+    try:
+        before = port.emulator.mode
+        report = run(port)
+        assert _ids(report, FAIL) == set()
+        assert port.emulator.mode == before
+    finally:
+        port.close()
+
+
+def test_a_device_at_status_period_0_passes_and_keeps_it():
+    port = open_transport(EMULATOR)
+    try:
+        host = Host(port)
+        assert host.exchange(m.SetParam(m.ParamId.STATUS_PERIOD_MS, 0)).ack
+        report = run(port)
+        assert _ids(report, FAIL) == set() and report.exit_status() == 0
+        assert port.emulator.firmware.params[m.ParamId.STATUS_PERIOD_MS] == 0
+        assert port.emulator.mode == m.DeviceMode.STREAMING
+    finally:
+        port.close()
+
+
+@pytest.mark.parametrize("double", [AnswersOnlyHello, SilentPort, FloodingPort])
+def test_a_device_that_shows_little_never_passes(double):
+    report = _run(double=double)
+    assert report.exit_status() == 1
+    assert report.unchecked() is not None and "MUST rules skipped" in report.summary()
+    passed = {r.rule_id for r in report.results if r.outcome == PASS and r.level == MUST}
+    if double is not AnswersOnlyHello:
+        assert not passed & {"F-1", "F-2", "F-3", "Q-1", "Q-3"}
+
+
+def test_a_device_of_another_major_version_gets_one_line(capsys):
+    report = _run(double=MajorTwo)
+    assert _ids(report, FAIL) == {"H-2"} and report.exit_status() == 1
+    _print(report, "emulator://", 921600)
+    out = capsys.readouterr().out
+    assert out.count("\n") == 1 and "protocol 2.0, another major version" in out
+
+
+def test_device_texts_cannot_drive_the_terminal(capsys):
+    report = _run(double=CORRECT["ANSI escapes in its name"])
+    assert report.device["device_name"] == ESCAPED_NAME
+    _print(report, "emulator://", 921600)
+    out = capsys.readouterr().out
+    assert "\x1b" not in out and "\\x1b[2J" in out
+
+
+def test_the_restore_line_says_what_was_refused():
+    report = _run(double=RefusesEverySetParam)
+    note = report.notes[-1]
+    assert note.startswith("restored: 0 of 23 parameters") and "refused: parameters [" in note
+
+
+_INTERRUPTED_RUN = """
+import json, sys
+from eyes_of_gui.conformance import runner
+from eyes_of_gui.protocol import messages as m
+from eyes_of_gui.protocol.transports import open_transport
+port = open_transport("emulator://?seed=1")
+port.emulator.firmware.set_param(m.ParamId.SPEED_LIMIT_DPS, 77)
+attempt = runner._attempt
+def announce(session, check):
+    if check.ids[0] == "M-1":
+        print("checking", flush=True)
+    return attempt(session, check)
+runner._attempt = announce
+try:
+    runner.run(port, say=lambda line: print(line, file=sys.stderr, flush=True))
+except runner.InterruptedRunError as exc:
+    speed = port.emulator.firmware.params[m.ParamId.SPEED_LIMIT_DPS]
+    print(json.dumps({"note": exc.note, "mode": int(port.emulator.mode), "speed": speed}))
+"""
+
+
+def _interrupted(times: int) -> dict:
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    child = subprocess.Popen([sys.executable, "-c", _INTERRUPTED_RUN], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert child.stdout.readline().strip() == "checking"
+        child.send_signal(signal.SIGINT)
+        if times == 2:
+            assert child.stderr.readline().startswith("interrupted: restoring")
+            child.send_signal(signal.SIGINT)
+        out, _err = child.communicate(timeout=60)
+    finally:
+        child.kill()
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def test_ctrl_c_restores_the_device():
+    state = _interrupted(1)
+    assert state["note"].startswith("restored: ")
+    assert state["mode"] == m.DeviceMode.STREAMING and state["speed"] == 77
+
+
+def test_a_second_ctrl_c_skips_the_restore_saying_so():
+    state = _interrupted(2)
+    assert state["note"].startswith("interrupted again: settings not restored")
 
 
 @pytest.mark.parametrize("keep_settings", [False, True])
@@ -102,11 +236,11 @@ def test_the_device_is_left_as_found(keep_settings):
         port.close()
 
 
-def test_store_never_leaves_the_host():
+def test_only_load_and_defaults_leave_the_host():
     port = open_transport(EMULATOR)
     try:
         host = Host(port)
-        for payload in (b"\x00", b""):
+        for payload in (b"\x00", b"", b"\x03", b"\xff", b"\x01\x00"):
             with pytest.raises(ValueError, match="STORE"):
                 host.send(Outgoing(m.MessageType.PARAM_STORAGE, payload, "PARAM_STORAGE"))
         assert not host.sent
@@ -186,10 +320,9 @@ def test_json_report(tmp_path, capsys):
     assert capsys.readouterr().err.count("\n") == 1
 
 
-def test_a_must_failure_exits_1(monkeypatch, capsys):
-    DOUBLES["move_in_tracking"].patch(monkeypatch)
-    assert main([EMULATOR, "--only", "M-7"]) == 1
-    assert "failed: M-7" in capsys.readouterr().out
+def test_a_must_failure_exits_1():
+    report = _run(double=MoveInTracking, only=["M-7"])
+    assert report.exit_status() == 1 and "failed: M-7" in report.summary()
 
 
 def test_the_line_rate_of_an_emulator_url():

@@ -62,7 +62,7 @@ GOLDEN: list[tuple[int, m.Message, bool]] = [
                       m.SensorFrame(MINI[::-1].copy(), 45, 3, 3)), True),
     (8, m.FlowReport(4, 1_056_900, 256, -64, 230, -90, 243, -77, 26,
                      m.FlowValid.LEFT_VALID | m.FlowValid.RIGHT_VALID | m.FlowValid.FUSED_VALID
-                     | m.FlowValid.REFERENCE_SET, -243, 77, -43, 136), True),
+                     | m.FlowValid.REFERENCE_SET, -243, 77, 43, 136), True),
     (9, m.StereoFrame(5, 1_056_500, 1_267_800, m.SensorFrame(FULL, 52, 120, 3),
                       m.SensorFrame(FULL.T.copy(), 50, 118, 3)), False),
     (0xFFFF, m.Status(0xFFFF_FFFF_FFFF, m.DeviceMode.TRACKING, 0x1F, 0x1F, 0xFFFF_FFFF, 1, 2,
@@ -76,7 +76,7 @@ GOLDEN: list[tuple[int, m.Message, bool]] = [
     (11, m.Nak(7, m.MessageType.SET_TRACKING, m.NakCode.BAD_STATE, 1, 1), True),
     (12, m.PidValues(m.Axis.PITCH, 400, 100, 500, 8), True),
     (13, m.ParamValue(m.ParamId.SPEED_LIMIT_DPS, 60, 11), True),
-    (14, m.ParamInfo(14, 2, 15, m.ParamId.SPEED_LIMIT_DPS, m.ParamKind.INT, 0, 100, 40, 60,
+    (14, m.ParamInfo(14, 2, 23, m.ParamId.SPEED_LIMIT_DPS, m.ParamKind.INT, 0, 100, 40, 60,
                      "SPEED_LIMIT_DPS", "deg/s", "largest gimbal setpoint speed"), True),
     (15, m.Nak(0, m.MessageType.HELLO, m.NakCode.VERSION_MISMATCH, 1, 1), False),
 ]

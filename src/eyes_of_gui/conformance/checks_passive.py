@@ -106,13 +106,16 @@ def _max_payload(session: Session, frames: list[Received]) -> None:
         session.skip("S-1", "no HELLO_REPLY", SHOULD)
         return
     stereo = m.stereo_frame_payload_bytes(hello.sensor_width, hello.sensor_height)
-    largest = max((len(f.body) - 8 for f in frames if f.body is not None and f.problem in INTACT),
-                  default=0)
+    sized = [f for f in frames if f.body is not None and f.problem in INTACT]
+    biggest = max(sized, key=lambda f: len(f.body), default=None)  # type: ignore[arg-type]
+    largest = len(biggest.body) - 8 if biggest is not None else 0  # type: ignore[arg-type]
     needed = max(stereo, largest)
+    replies = session.hello_exchange.replies if session.hello_exchange is not None else []
+    evidence = [show(f) for f in (*replies[:1], *([biggest] if biggest is not None else []))]
     session.record("S-1", hello.max_payload >= needed,
                    f"max_payload {hello.max_payload}, largest payload sent {largest}, a "
                    f"STEREO_FRAME of {hello.sensor_width}x{hello.sensor_height} is {stereo}",
-                   [], MUST)
+                   evidence, MUST)
     session.record("S-1", hello.max_payload >= 1024, f"max_payload {hello.max_payload}", [],
                    SHOULD)
 

@@ -129,9 +129,9 @@ def run(port: serial.SerialBase, *, name: str = "", baud: int = DEFAULT_BAUD,
         notes.append(_restore(session, saved, keep_settings) if ended is None else
                      f"settings not restored: {ended}")
     except KeyboardInterrupt:
-        if say is not None:
-            say("interrupted: restoring what the device had (Ctrl-C again to skip that)")
         try:
+            if say is not None:
+                say("interrupted: restoring what the device had (Ctrl-C again to skip that)")
             note = _restore(session, saved, keep_settings)
         except KeyboardInterrupt:
             note = "interrupted again: settings not restored; the device may be left stopped " \
