@@ -30,6 +30,7 @@ from eyes_of_gui.app.session.bridge import ConnectionInfo, LinkBridge, LinkState
 from eyes_of_gui.app.session.command_queue import DEMO_COMMANDS, CommandQueue
 from eyes_of_gui.app.session.command_sender import CommandSender
 from eyes_of_gui.app.session.display import DEFAULT_DISPLAY_RATE_HZ, DisplayController
+from eyes_of_gui.app.session.frame_check import FrameCheck
 from eyes_of_gui.app.session.link_events import note_link_events
 from eyes_of_gui.app.session.resume import ResumeTracker
 from eyes_of_gui.app.startup import StartTarget
@@ -251,6 +252,8 @@ class MainWindow(QMainWindow):
         self.display.timer.timeout.connect(self.console.tick)  # a batch, while it is shown
         self.display.timer.timeout.connect(self.histogram.tick)
         self.display.frame_shown.connect(self.histogram.frame_shown)
+        self.frame_check = FrameCheck()
+        self.display.frame_shown.connect(self._check_frame)
         note_link_events(bridge)
 
     # ------------------------------------------------------------------ view settings
@@ -342,11 +345,21 @@ class MainWindow(QMainWindow):
         self.readout.clear()
 
     @Slot(object)
+    def _check_frame(self, _frame_id: object) -> None:
+        """Say it once when a shown frame breaks S-5 (section 4: drawn, and reported)."""
+        line = self.frame_check.check(self.display.last_frame)
+        if line is not None:
+            self.bridge.message_log.note(line)
+            self.statusBar().showMessage(line, 10000)
+
+    @Slot(object)
     def _on_connected(self, info: ConnectionInfo) -> None:
         device = info.device_info
         if device is not None:
             for view in (self.left_view, self.right_view):
                 view.set_sensor_range(device.sensor_bits)
+            self.frame_check.expect(device.sensor_width, device.sensor_height,
+                                    device.sensor_bits)
         if info.reconnected:
             # The board may have restarted (its clock too) or be another one: nothing shown
             # from before the loss is its current state, and a stranger's plots start afresh.
