@@ -123,10 +123,13 @@ def test_a_stall_holds_the_bytes_back_then_delivers_them():
     assert emu.read() == b""
     emu.step(0.1)
     after = emu.read()
-    assert before > 0 and len(after) > 3000
+    assert before > 0 and after
     decoder = framing.StreamDecoder(max_payload=4096)
     stamps = [d.message.t_us for d in decoder.feed(after) if isinstance(d.message, m.Attitude)]
     assert stamps[0] <= 1_510_000 and stamps == sorted(stamps)
+    # While the line is held the device thins its streams instead of queueing them (T-5): the
+    # ATTITUDE of the stall's 0.5 s, one every 10 ms, are not all delivered after it.
+    assert sum(1 for t in stamps if t < 2_000_000) < 10
 
 
 def test_a_dead_sensor_reads_zeros_and_is_reported():
