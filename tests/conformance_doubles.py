@@ -188,6 +188,16 @@ def _with_status(body: Body, **changes: int) -> Body:
 
 # ---------------------------------------------------------------------- mode rules (issue 13)
 
+class StateBeforeRange(Double):
+    """MOVE in TRACKING NAKed BAD_STATE before its range is looked at (A-10)."""
+
+    def from_host(self, tap: Tap, body: Body) -> Body | None:
+        if body.type_id == MT.MOVE and tap.mode == m.DeviceMode.TRACKING:
+            tap.nak(body, m.NakCode.BAD_STATE)
+            return None
+        return body
+
+
 class TrackingOffInQuietModes(Double):
     """SET_TRACKING(0) ACKed in IDLE and STREAMING (M-5)."""
 
@@ -211,10 +221,12 @@ class TrackingOnInStreaming(Double):
 
 
 class MoveInTracking(Double):
-    """MOVE in TRACKING ACKed (M-7)."""
+    """MOVE in TRACKING ACKed when its fields are in range (M-7)."""
 
     def from_host(self, tap: Tap, body: Body) -> Body | None:
-        if body.type_id == MT.MOVE and tap.mode == m.DeviceMode.TRACKING:
+        move = command_of(body)
+        if isinstance(move, m.Move) and move.direction < 6 and move.step_cdeg <= 9000 and \
+                tap.mode == m.DeviceMode.TRACKING:
             tap.ack(body)
             return None
         return body
@@ -616,6 +628,7 @@ MUTATIONS: dict[str, tuple[type[Double], frozenset[str]]] = {
     "SET_TRACKING(0) ACKed in IDLE and STREAMING": (TrackingOffInQuietModes, frozenset({"M-5"})),
     "SET_TRACKING(1) ACKed in STREAMING": (TrackingOnInStreaming, frozenset({"M-5"})),
     "MOVE ACKed in TRACKING": (MoveInTracking, frozenset({"M-7"})),
+    "BAD_STATE before OUT_OF_RANGE": (StateBeforeRange, frozenset({"A-10"})),
     "STOP keeps REFERENCE_SET": (StopKeepsReference, frozenset({"M-3"})),
     "HELLO keeps the duplicate memory": (HelloKeepsDuplicates, frozenset({"H-5"})),
     "duplicates not counted": (DuplicatesNotCounted, frozenset({"A-9"})),
@@ -623,7 +636,8 @@ MUTATIONS: dict[str, tuple[type[Double], frozenset[str]]] = {
     "first PING after garbage lost": (FirstPingAfterGarbageLost, frozenset({"F-6"})),
     "NAKs say 1.0, HELLO_REPLY 1.1": (NakSaysOldVersion, frozenset({"H-3"})),
     "version-0 frames carried out": (VersionZeroExecuted, frozenset({"F-4"})),
-    "short SET_TRACKING / GET_PARAM_INFO padded": (ShortPayloadsPadded, frozenset({"A-6"})),
+    "short SET_TRACKING / GET_PARAM_INFO padded": (ShortPayloadsPadded,
+                                                   frozenset({"A-6", "A-10"})),
     "SET_PID / MOVE with trailing bytes refused": (TrailingBytesRefused, frozenset({"A-8"})),
     "DEFAULTS skips TRACK_LEAD_MS": (DefaultsSkipsAParameter, frozenset({"P-4"})),
     "PARAM_INFO lies about a range": (ParamInfoLiesAboutRange, frozenset({"P-3"})),

@@ -9,6 +9,7 @@ move; CALIBRATE re-zeroes the IMU's attitude reference, as the app's Calibrate d
 from __future__ import annotations
 
 from eyes_of_gui.conformance.frames import flag_names
+from eyes_of_gui.conformance.host import Outgoing
 from eyes_of_gui.conformance.session import Cases, Session, show, shows
 from eyes_of_gui.protocol import messages as m
 
@@ -176,6 +177,21 @@ def check_move(session: Session) -> None:
         _step(session, cases, m.Move(m.Direction.N, 0), D.TRACKING, (NAK_BAD_STATE, D.TRACKING))
     cases.record(session, "M-7", "MOVE ACKed in IDLE, STREAMING and FLOW, NAKed BAD_STATE in "
                  "TRACKING")
+
+
+def check_nak_order(session: Session) -> None:
+    """A-10: the fields' NAK before the mode's: MOVE out of range in TRACKING is OUT_OF_RANGE,
+    SET_TRACKING cut short in IDLE BAD_PAYLOAD."""
+    cases = Cases()
+    if session.has(m.Capability.TRACKING) and _from(session, cases, D.TRACKING):
+        for command, note in ((m.Move(9, 0), "direction 9 in TRACKING"),
+                              (m.Move(m.Direction.N, 9001), "step 9001 in TRACKING")):
+            cases.expect(session.exchange(command), "NAK OUT_OF_RANGE", note=note)
+    if _from(session, cases, D.IDLE):
+        short = Outgoing(m.MessageType.SET_TRACKING, b"", "SET_TRACKING, 0 of 1 byte")
+        cases.expect(session.host.exchange(short), "NAK BAD_PAYLOAD", note="in IDLE")
+    cases.record(session, "A-10", "out-of-range and short commands NAKed for their fields "
+                 "before the mode")
 
 
 def check_calibrate(session: Session) -> None:

@@ -53,6 +53,7 @@ RULES: tuple[Rule, ...] = (
     Rule("A-7", MUST, "values out of range are NAKed OUT_OF_RANGE, changing nothing"),
     Rule("A-8", MUST, "bytes after a command's layout are ignored"),
     Rule("A-9", MUST, "STATUS.commands_received counts every answered frame, duplicates too"),
+    Rule("A-10", MUST, "several faults: the fields' NAK (payload, range) before the mode's"),
     Rule("D-1", MUST, "a retransmission is answered again, the same, and not carried out again"),
     Rule("D-2", MUST, "that holds for any of the last 8 commands answered"),
     Rule("D-3", MUST, "a frame without RETRANSMIT is a new command, even if its seq repeats"),

@@ -77,6 +77,7 @@ CHECKS: tuple[Check, ...] = (
     Check(("M-4",), checks_modes.check_set_reference),
     Check(("M-5", "M-6"), checks_modes.check_tracking),
     Check(("M-7",), checks_modes.check_move),
+    Check(("A-10",), checks_modes.check_nak_order),
     Check(("M-8",), checks_modes.check_calibrate),
     Check(("H-4",), checks_session.check_hello_keeps_state),
     Check(("A-9",), checks_commands.check_counter),
