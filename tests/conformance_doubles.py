@@ -285,6 +285,15 @@ class HelloKeepsDuplicates(Double):
         return [body]
 
 
+class HelloRetransmissionCarriedOut(Double):
+    """A retransmitted HELLO carried out again (it empties the duplicate memory) (D-1)."""
+
+    def from_host(self, tap: Tap, body: Body) -> Body | None:
+        if body.type_id == MT.HELLO and body.flags & RETRANSMIT:
+            return replace(body, flags=body.flags & ~RETRANSMIT)
+        return body
+
+
 class DuplicatesNotCounted(Double):
     """STATUS.commands_received leaves out the retransmissions (A-9)."""
 
@@ -631,6 +640,8 @@ MUTATIONS: dict[str, tuple[type[Double], frozenset[str]]] = {
     "BAD_STATE before OUT_OF_RANGE": (StateBeforeRange, frozenset({"A-10"})),
     "STOP keeps REFERENCE_SET": (StopKeepsReference, frozenset({"M-3"})),
     "HELLO keeps the duplicate memory": (HelloKeepsDuplicates, frozenset({"H-5"})),
+    "a retransmitted HELLO carried out again": (HelloRetransmissionCarriedOut,
+                                                frozenset({"D-1"})),
     "duplicates not counted": (DuplicatesNotCounted, frozenset({"A-9"})),
     "bad-CRC frames counted": (BadCrcCounted, frozenset({"A-9"})),
     "first PING after garbage lost": (FirstPingAfterGarbageLost, frozenset({"F-6"})),

@@ -190,6 +190,24 @@ def _same_answers(first: Exchange, again: Exchange) -> bool:
     return again.answer is not None and fields(first) == fields(again)
 
 
+def _hello_duplicate(session: Session, cases: Cases, param_id: int, a: int, b: int) -> None:
+    """A retransmitted HELLO is a duplicate (section 6): the same answers, and the duplicate
+    memory it would empty if carried out again still answers SET_PARAM(b)'s retransmission."""
+    first = hello(session)
+    put = session.exchange(m.SetParam(param_id, b))
+    again = session.exchange(m.Hello(m.PROTOCOL_MAJOR, m.PROTOCOL_MINOR, HOST_NAME),
+                             seq=first.seq, flags=RETRANSMIT)
+    cases.add(_same_answers(first, again), f"retransmitted HELLO seq {first.seq}: "
+              + ("the same answers" if _same_answers(first, again) else "other answers"),
+              [*shows(first), *shows(again)])
+    session.exchange(m.SetParam(param_id, a), seq=put.seq, flags=RETRANSMIT)
+    value = session.get_param(param_id)
+    cases.add(value == b, f"value {value} after the HELLO's retransmission and SET_PARAM("
+              f"{param_id}, {a}) retransmitted as seq {put.seq} (SET_PARAM({param_id}, {b}))"
+              + ("" if value == b else ": the HELLO was carried out again, emptying the "
+                 "duplicate memory"), shows(again))
+
+
 def check_duplicates(session: Session) -> None:
     """D-1, D-2 and D-3 on SET_PARAM of one parameter."""
     probe = session.probe_param()
@@ -213,7 +231,9 @@ def check_duplicates(session: Session) -> None:
         cases.add(value == b, f"value {value} after retransmitting SET_PARAM({param_id}, {a}) "
                   f"behind SET_PARAM({param_id}, {b})" + ("" if value == b else
                                                           ": carried out a second time"), [])
-        cases.record(session, "D-1", "the same answers again, not carried out again")
+        _hello_duplicate(session, cases, param_id, a, b)
+        cases.record(session, "D-1", "the same answers again, not carried out again (a "
+                     "retransmitted HELLO too)")
     if session.wants("D-2") and not session.before_1_1("D-2"):
         sent = [session.exchange(m.SetParam(param_id, a if n % 2 == 0 else b))
                 for n in range(REMEMBERED)]
