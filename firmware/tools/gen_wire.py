@@ -5,8 +5,8 @@ mavgen writes MAVLink's C headers from its XML).
 The declarations are ``eyes_of_gui.protocol``'s: the codes and flag bits (``codes.py``), each
 message's ``@message(type_id, reply=..., since=...)`` class and its ``wire(kind, meaning, unit,
 since=...)`` fields (``messages.py``; STEREO_FRAME's ``LAYOUT`` in ``stereo_frame.py``), the
-version, ranges and framing constants (``messages.py``, ``framing.py``). It writes, each file headed as
-generated:
+version, ranges and framing constants (``messages.py``, ``framing.py``). It writes, each file
+headed as generated:
 
 - ``core/include/eyes/protocol.h``: the version, the framing constants, the ranges, and every
   enum and flag set of ``codes.py``;
