@@ -138,6 +138,18 @@ def test_setpoint_moves_at_the_rc_speed_limit_and_stays_within_the_angle_limits(
     assert gimbal.at_limit
     assert gimbal.set_target_deg(GimbalAxis.PITCH, -130.0) == -120.0
     assert gimbal.set_target_deg(GimbalAxis.PITCH, 0.0) == 0.0
+    assert gimbal.at_limit  # roll is still held at its limit
+    assert gimbal.set_target_deg(GimbalAxis.ROLL, 10.0) == 10.0
+    assert not gimbal.at_limit
+
+
+def test_an_axis_at_its_limit_stays_flagged_while_another_axis_moves_freely():
+    gimbal = _gimbal()
+    gimbal.set_target_deg(GimbalAxis.YAW, 200.0)
+    gimbal.set_target_deg(GimbalAxis.PITCH, 1.0)
+    assert gimbal.axes_at_limit == [False, False, True]
+    assert gimbal.at_limit
+    gimbal.set_target_deg(GimbalAxis.YAW, 170.0)
     assert not gimbal.at_limit
 
 

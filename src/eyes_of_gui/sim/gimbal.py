@@ -174,7 +174,8 @@ class Gimbal:
         self.speed_limit_dps = 40.0
         self.limits_deg = [120.0, 45.0, 180.0]
         self.motors_enabled = [True, True, True]
-        self.at_limit = False
+        self.axes_at_limit = [False, False, False]
+        """Per axis: its last target was clamped to the angle limit (until its next one)."""
         self._noise_angle: list[list[float]] = []
         self._noise_gyro: list[list[float]] = []
         self._noise_index = NOISE_BLOCK_TICKS
@@ -219,9 +220,14 @@ class Gimbal:
         """Where the axis should go, reached at the RC speed limit; returns the clamped angle."""
         limit = self.limits_deg[axis]
         clamped = max(-limit, min(limit, angle_deg))
-        self.at_limit = clamped != angle_deg
+        self.axes_at_limit[axis] = clamped != angle_deg
         self._axes[axis].target = math.radians(clamped)
         return clamped
+
+    @property
+    def at_limit(self) -> bool:
+        """Some axis is held at its angle limit (GIMBAL_LIMIT)."""
+        return any(self.axes_at_limit)
 
     def set_setpoint_deg(self, axis: int, angle_deg: float) -> None:
         """Jump the controller's setpoint (a unit step, bypassing the RC speed limit)."""
