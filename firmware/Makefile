@@ -19,7 +19,7 @@ INCLUDES = -Icore/include -Icore/src -Iport/host
 CFLAGS_COMMON = $(CSTD) $(WARN) $(FP) $(INCLUDES)
 
 CORE_SRC = core/src/codec.c core/src/messages.c core/src/params.c core/src/flow.c \
-           core/src/tracking.c \
+           core/src/tracking.c core/src/target.c \
            core/src/refined.c core/src/emath.c core/src/control.c core/src/storage.c \
            core/src/commands.c core/src/device.c
 CORE_HDR = $(wildcard core/include/eyes/*.h) $(wildcard core/src/*.h)

@@ -2,8 +2,9 @@
  *
  * Setpoints reach the STorM32 through its RC inputs on the next 50 Hz PWM frame (the
  * predictive law's, tracking.c, on every frame); the core clamps them to the angle limits
- * (GIMBAL_LIMIT while the last one sent was clamped). The paper's law (TRACKING, fused flow
- * valid; sim/firmware/control.py): the new pitch/yaw setpoint is the IMU attitude at
+ * (GIMBAL_LIMIT while the last one sent to any axis was clamped or at the stop). With
+ * TRACK_TARGET 1 the predictive law is fed by the moving region of each frame (target.c,
+ * eyes_track_region here). The paper's law (TRACKING, fused flow valid): the new pitch/yaw setpoint is the IMU attitude at
  * mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused flow at the lens model's pixel
  * angle LENS_FOV_CDEG / width. Content moved right (+dx) turns the platform right (+yaw), content
  * moved down (+dy) tilts it down. Integer arithmetic except where the model keeps degrees in
@@ -88,7 +89,12 @@ void eyes_rc_send(eyes_core *core)
         /* max(-limit, min(limit, angle)), with Python's choice between equal operands */
         double lower = angle < limit ? angle : limit;
         double clamped = lower > -limit ? lower : -limit;
-        core->at_limit = clamped != angle;
+        /* at the stop: clamped, or asked for the stop itself (a law bounded by the limits asks
+         * for no more); each axis keeps its own flag until its next set-point */
+        int at_stop = clamped != angle || (limit > 0 && (angle >= limit || angle <= -limit));
+        unsigned bit = 1u << axis;
+        core->at_limit_axes = (uint8_t)(at_stop ? (core->at_limit_axes | bit)
+                                                : (core->at_limit_axes & ~bit));
         eyes_port_gimbal_setpoint(core->port, axis, clamped);
     }
     rc->count = 0;
@@ -124,4 +130,56 @@ void eyes_track(eyes_core *core, int32_t fused_dx_q, int32_t fused_dy_q, int32_t
     eyes_rc_command(core, core->t_ns, EYES_AXIS_PITCH, (double)new_pitch / 100.0);
     *d_pitch_cdeg = (int32_t)(new_pitch - old_pitch);
     *d_yaw_cdeg = (int32_t)(new_yaw - old_yaw);
+}
+
+static void target_view(const eyes_core *core, eyes_target_frame *view)
+{
+    memset(view, 0, sizeof(*view));
+    view->t_us = (int64_t)(core->mid_ns / NS_PER_US);
+    view->yaw_cdeg = eyes_round_half_away(core->mid_attitude.yaw_deg * 100);
+    view->pitch_cdeg = eyes_round_half_away(core->mid_attitude.pitch_deg * 100);
+    view->fov_cdeg = PARAM(core, LENS_FOV_CDEG);
+    view->width = core->config.width;
+    view->height = core->config.height;
+}
+
+static void frame_pixels(const eyes_core *core, const uint8_t *pixels[EYES_SENSORS])
+{
+    for (unsigned side = 0; side < EYES_SENSORS; side++) {
+        int lost = core->sensor_dead[side] || core->timed_out[side];
+        pixels[side] = lost ? NULL : core->pixels[side];
+    }
+}
+
+void eyes_track_region(eyes_core *core, const eyes_measurement *frame,
+                       const eyes_tracking_gains *gains)
+{
+    eyes_target_frame view;
+    const uint8_t *pixels[EYES_SENSORS];
+    eyes_target_fix fix;
+    memset(&fix, 0, sizeof(fix));
+    if (core->mid_status >= 0 && core->mid_sampled) {
+        target_view(core, &view);
+        frame_pixels(core, pixels);
+        int64_t t_fix = eyes_target_fix_time(&core->target, view.t_us);
+        view.gated = (uint8_t)eyes_predictive_expected_yaw(&core->predictive, t_fix,
+                                                           &view.gate_yaw_cdeg);
+        eyes_target_find(&core->target, pixels, &view, &fix);
+    }
+    eyes_predictive_observe(&core->predictive, &fix, frame->t_exposure_us, frame->pitch_cdeg,
+                            gains);
+}
+
+void eyes_target_keep(eyes_core *core)
+{
+    if (!(core->mid_status >= 0 && core->mid_sampled)) {
+        eyes_target_reset(&core->target); /* no attitude: nothing to derotate with */
+        return;
+    }
+    eyes_target_frame view;
+    const uint8_t *pixels[EYES_SENSORS];
+    target_view(core, &view);
+    frame_pixels(core, pixels);
+    eyes_target_remember(&core->target, pixels, (unsigned)core->config.width * core->config.height,
+                         &view);
 }

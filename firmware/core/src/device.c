@@ -64,7 +64,7 @@ uint16_t eyes_error_bits(const eyes_core *core)
     unsigned bits = 0;
     bits |= core->sensor_dead[0] ? EYES_ERROR_SENSOR_LEFT : 0u;
     bits |= core->sensor_dead[1] ? EYES_ERROR_SENSOR_RIGHT : 0u;
-    bits |= core->at_limit ? EYES_ERROR_GIMBAL_LIMIT : 0u;
+    bits |= core->at_limit_axes ? EYES_ERROR_GIMBAL_LIMIT : 0u;
     bits |= core->overrun ? EYES_ERROR_OVERRUN : 0u;
     return (uint16_t)bits;
 }
@@ -169,6 +169,8 @@ static eyes_tracking_gains tracking_gains(const eyes_core *core)
     g.roll_permille = PARAM(core, TRACK_ROLL_PERMILLE);
     g.fov_cdeg = PARAM(core, LENS_FOV_CDEG);
     g.width = core->config.width;
+    g.pitch_limit_cdeg = (int64_t)PARAM(core, PITCH_LIMIT_DEG) * 100;
+    g.yaw_limit_cdeg = (int64_t)PARAM(core, YAW_LIMIT_DEG) * 100;
     return g;
 }
 
@@ -441,7 +443,11 @@ static int report_flow(eyes_core *core, uint32_t frame_id, uint64_t t_end_ns)
         measurement(core, &f, fused.valid, left_valid && right_valid, frame);
         core->last_measurement_valid = 1;
         eyes_tracking_gains gains = tracking_gains(core);
-        renew = eyes_predictive_measure(&core->predictive, frame, &gains) && core->tracking;
+        if (PARAM(core, TRACK_TARGET) == EYES_TARGET_REGION) {
+            eyes_track_region(core, frame, &gains);
+        } else {
+            renew = eyes_predictive_measure(&core->predictive, frame, &gains) && core->tracking;
+        }
         int64_t next_rc_us = (int64_t)(eyes_next_rc_frame_ns(t_end_ns) / NS_PER_US);
         if (fused.valid) {
             int64_t dx, dy;
@@ -537,6 +543,7 @@ static void end_frame(eyes_core *core, uint64_t t_end_ns)
             }
         }
     }
+    eyes_target_keep(core);
     begin_frame(core, t_end_ns);
 }
 

@@ -50,6 +50,13 @@ void eyes_image_correction(int32_t fused_dx_q, int32_t fused_dy_q, int32_t gain_
 void eyes_track(eyes_core *core, int32_t fused_dx_q, int32_t fused_dy_q, int32_t *d_pitch_cdeg,
                 int32_t *d_yaw_cdeg);
 
+#define EYES_TARGET_REGION 1 /* TRACK_TARGET of the moving region (0: the window's flow) */
+/* TRACK_TARGET 1: the predictive law fed by this frame's moving region against the last frame. */
+void eyes_track_region(eyes_core *core, const eyes_measurement *frame,
+                       const eyes_tracking_gains *gains);
+/* The frame just read becomes the one the next is compared with (every frame). */
+void eyes_target_keep(eyes_core *core);
+
 /* storage.c: the parameter flash record */
 /* 0, or the NAK code (STORAGE_ERROR) */
 int eyes_storage(eyes_core *core, unsigned action);

@@ -49,7 +49,9 @@
 #define EYES_PX_TRACK_SLEW_DPS 21 /* its index in the table */
 #define EYES_P_LENS_FOV_CDEG 23
 #define EYES_PX_LENS_FOV_CDEG 22 /* its index in the table */
-#define EYES_PARAM_COUNT 23
+#define EYES_P_TRACK_TARGET 24
+#define EYES_PX_TRACK_TARGET 23 /* its index in the table */
+#define EYES_PARAM_COUNT 24
 
 #define EYES_PARAMS_TABLE \
     {1, 0, 1, 4, 1, "FLOW_DREF", "px", "reference shift dx_ref = dy_ref of the interpolation"}, \
@@ -74,6 +76,7 @@
     {20, 0, 0, 1000, 750, "TRACK_RENEW_PERMILLE", "1/1000", "new reference past this share of the flow's range (0: never)"}, \
     {21, 0, 0, 1000, 100, "TRACK_ROLL_PERMILLE", "1/1000", "predictive: share of the measured rotation corrected (roll)"}, \
     {22, 0, 0, 1000, 100, "TRACK_SLEW_DPS", "deg/s", "predictive: gimbal setpoint speed limit while tracking (0: none)"}, \
-    {23, 0, 1000, 18000, 10000, "LENS_FOV_CDEG", "0.01 deg", "lens field of view across the width (equidistant lens)"}
+    {23, 0, 1000, 18000, 10000, "LENS_FOV_CDEG", "0.01 deg", "lens field of view across the width (equidistant lens)"}, \
+    {24, 2, 0, 1, 1, "TRACK_TARGET", "enum", "predictive: 0 the window's flow; 1 the moving region"}
 
 #endif

@@ -1,4 +1,5 @@
-/* The predictive tracking law, step for step as sim/firmware/tracking.py (docs/tracking.md). */
+/* The predictive tracking law (docs/tracking.md): the alpha-beta filters, fed by the flow or by
+ * the moving region (target.c), bounded by the gimbal's stops. */
 #include "eyes/tracking.h"
 
 #include <string.h>
@@ -70,6 +71,42 @@ static void filter_hold(eyes_axis_filter *f, int64_t t_us)
     }
 }
 
+/* A bearing past the gimbal's stop is held at the stop, with no rate further out: the filter
+ * does not wind up against a limit, and follows at once when the target comes back. */
+static void filter_bound(eyes_axis_filter *f, int64_t limit_cdeg)
+{
+    if (!f->ready || limit_cdeg <= 0) {
+        return;
+    }
+    if (f->bearing_cdeg > limit_cdeg || f->bearing_cdeg < -limit_cdeg) {
+        int outward = f->bearing_cdeg > 0 ? 1 : -1;
+        f->bearing_cdeg = outward * limit_cdeg;
+        if (f->rate_cdeg_s * outward > 0) {
+            f->rate_cdeg_s = 0;
+        }
+        if (f->pending_cdeg_s * outward > 0) {
+            f->pending_cdeg_s = 0;
+        }
+        f->residual_cdeg = 0;
+    }
+}
+
+static void bound_axes(eyes_predictive *law, const eyes_tracking_gains *gains)
+{
+    filter_bound(&law->pitch, gains->pitch_limit_cdeg);
+    filter_bound(&law->yaw, gains->yaw_limit_cdeg);
+}
+
+static void coast(eyes_predictive *law, int64_t t_us)
+{
+    law->invalid_frames++;
+    if (law->invalid_frames >= EYES_TRACK_COAST_FRAMES) {
+        filter_hold(&law->pitch, t_us);
+        filter_hold(&law->yaw, t_us);
+        filter_hold(&law->roll, t_us);
+    }
+}
+
 void eyes_predictive_reset(eyes_predictive *law)
 {
     memset(law, 0, sizeof(*law));
@@ -80,12 +117,7 @@ int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
 {
     int64_t fov = gains->fov_cdeg, width = gains->width;
     if (!frame->fused_valid) {
-        law->invalid_frames++;
-        if (law->invalid_frames >= EYES_TRACK_COAST_FRAMES) {
-            filter_hold(&law->pitch, frame->t_exposure_us);
-            filter_hold(&law->yaw, frame->t_exposure_us);
-            filter_hold(&law->roll, frame->t_exposure_us);
-        }
+        coast(law, frame->t_exposure_us);
         law->has_position = 0;
         law->motion_dx_q = law->motion_dy_q = 0;
         /* start again from this frame, with the target where the filter expects it */
@@ -131,10 +163,79 @@ int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                                            EYES_TRACK_ROLL_LEVER_PERMILLE);
         filter_update(&law->roll, roll, frame->t_exposure_us, gains->roll_permille, 0);
     }
+    bound_axes(law, gains);
     int64_t limit = eyes_round_divide(frame->range_q * gains->renew_permille, PERMILLE);
     int64_t reach = abs64(frame->fused_dx_q) > abs64(frame->fused_dy_q) ? abs64(frame->fused_dx_q)
                                                                         : abs64(frame->fused_dy_q);
     return gains->renew_permille > 0 && reach > limit;
+}
+
+static void drop_oldest_fix(eyes_predictive *law)
+{
+    size_t kept = (size_t)law->fixes - 1u;
+    memmove(law->fix_t_us, law->fix_t_us + 1, sizeof(law->fix_t_us[0]) * kept);
+    memmove(law->fix_yaw_cdeg, law->fix_yaw_cdeg + 1, sizeof(law->fix_yaw_cdeg[0]) * kept);
+    law->fixes--;
+}
+
+/* The least-squares line through the fixes kept: bearing at the newest and rate. */
+static void fit_line(const eyes_predictive *law, int64_t *bearing_cdeg, int64_t *rate_cdeg_s)
+{
+    int64_t n = law->fixes, t_last = law->fix_t_us[n - 1];
+    int64_t st = 0, sy = 0, stt = 0, sty = 0;
+    for (int64_t i = 0; i < n; i++) {
+        int64_t t = law->fix_t_us[i] - t_last, y = law->fix_yaw_cdeg[i];
+        st += t;
+        sy += y;
+        stt += t * t;
+        sty += t * y;
+    }
+    int64_t spread = n * stt - st * st;
+    int64_t rate = spread > 0 ? eyes_round_divide((n * sty - st * sy) * US_PER_S, spread) : 0;
+    rate = rate > EYES_TRACK_MAX_RATE_CDEG_S ? EYES_TRACK_MAX_RATE_CDEG_S : rate;
+    rate = rate < -EYES_TRACK_MAX_RATE_CDEG_S ? -EYES_TRACK_MAX_RATE_CDEG_S : rate;
+    *rate_cdeg_s = rate;
+    /* the line's value at the newest fix: mean(y) - rate * mean(t) */
+    *bearing_cdeg = eyes_round_divide(sy * US_PER_S - rate * st, n * US_PER_S);
+}
+
+void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
+                             int64_t t_frame_us, int64_t pitch_cdeg,
+                             const eyes_tracking_gains *gains)
+{
+    if (!fix->valid) {
+        /* nothing moved: the target stopped (or left); hold where it was last seen */
+        law->invalid_frames++;
+        filter_hold(&law->yaw, t_frame_us);
+        filter_hold(&law->pitch, t_frame_us);
+        return;
+    }
+    law->invalid_frames = 0;
+    /* fixes older than the fit's span say nothing of the motion now */
+    while (law->fixes > 0 && fix->t_us - law->fix_t_us[0] > EYES_TRACK_FIT_SPAN_US) {
+        drop_oldest_fix(law);
+    }
+    if (law->fixes == EYES_TRACK_FIT_FIXES) {
+        drop_oldest_fix(law);
+    }
+    law->fix_t_us[law->fixes] = fix->t_us;
+    law->fix_yaw_cdeg[law->fixes] = fix->yaw_cdeg;
+    law->fixes++;
+    eyes_axis_filter *yaw = &law->yaw;
+    fit_line(law, &yaw->bearing_cdeg, &yaw->rate_cdeg_s);
+    yaw->t_us = fix->t_us;
+    yaw->pending_cdeg_s = yaw->residual_cdeg = 0;
+    yaw->ready = 1;
+    /* pitch stays where the platform looked when the target was found: a person's moving
+     * parts (legs, arms) are not where their face is, and at 1 m they fill the view's height */
+    filter_update(&law->pitch, pitch_cdeg, fix->t_us, 0, 0);
+    bound_axes(law, gains);
+}
+
+int eyes_predictive_expected_yaw(const eyes_predictive *law, int64_t t_us, int64_t *yaw_cdeg)
+{
+    *yaw_cdeg = law->yaw.ready ? filter_at(&law->yaw, t_us) : 0;
+    return law->yaw.ready;
 }
 
 void eyes_predictive_rebase(eyes_predictive *law, const eyes_measurement *frame)

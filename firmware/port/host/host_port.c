@@ -248,7 +248,7 @@ int64_t host_inspect(const host_instance *h, int what)
     case HOST_CALIBRATED:
         return c->calibrated;
     case HOST_AT_LIMIT:
-        return c->at_limit;
+        return c->at_limit_axes != 0;
     default:
         return -1;
     }

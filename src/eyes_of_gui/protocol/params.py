@@ -39,6 +39,7 @@ class ParamId(enum.IntEnum):
     TRACK_ROLL_PERMILLE = 21
     TRACK_SLEW_DPS = 22
     LENS_FOV_CDEG = 23
+    TRACK_TARGET = 24
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,6 +115,9 @@ PARAMS: dict[int, Param] = {
               "predictive: gimbal setpoint speed limit while tracking (0: none)"),
         Param(ParamId.LENS_FOV_CDEG, "LENS_FOV_CDEG", "0.01 deg", 1000, 18000, 10000,
               "lens field of view across the width (equidistant lens)"),
+        Param(ParamId.TRACK_TARGET, "TRACK_TARGET", "enum", 0, 1, 1,
+              "predictive: 0 the window's flow; 1 the moving region",
+              ParamKind.ENUM),
     )
 }
 PARAMS_BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS.values()}

@@ -81,7 +81,8 @@ typedef struct eyes_core {
     uint8_t reference_armed;    /* the next frame to start becomes the reference */
     uint8_t frame_is_reference; /* the frame being read becomes the reference */
     uint8_t feeding;            /* the frame being read is measured: its pixels are pushed */
-    uint8_t overrun, at_limit;
+    uint8_t overrun;
+    uint8_t at_limit_axes; /* bit per axis: its last set-point was clamped at its stop */
     uint8_t sensor_dead[EYES_SENSORS];
     /* counters */
     uint32_t frame_id, frames_captured, frames_dropped, commands_received;
@@ -107,6 +108,7 @@ typedef struct eyes_core {
     eyes_refined_work refined;
     /* the predictive tracking law (TRACK_CONTROL 1) */
     eyes_predictive predictive;
+    eyes_target_memory target; /* the last frame, for the moving region (TRACK_TARGET 1) */
     uint8_t track_rc_scheduled; /* it sets the set-points on every RC frame */
     uint64_t next_track_rc_ns;
     uint8_t reported_valid; /* the (pitch, yaw) set-points the last FLOW report gave */

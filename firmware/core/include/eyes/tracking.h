@@ -10,14 +10,19 @@
 
 #include <stdint.h>
 
+#include "eyes/target.h"
+
 #define EYES_TRACK_MAX_RATE_CDEG_S 60000
 #define EYES_TRACK_COAST_FRAMES 3
 #define EYES_TRACK_ROLL_LEVER_PERMILLE 140
 #define EYES_TRACK_MAX_SHIFT_PX 3
+#define EYES_TRACK_FIT_FIXES 3 /* the moving region's bearing and rate: a line through these */
+#define EYES_TRACK_FIT_SPAN_US 700000 /* ... that are at most this much older than the newest */
 
 typedef struct {
     int64_t alpha_permille, beta_permille, lead_us, renew_permille, roll_permille, fov_cdeg;
     int64_t width;
+    int64_t pitch_limit_cdeg, yaw_limit_cdeg; /* the gimbal's stops: no bearing beyond them */
 } eyes_tracking_gains;
 
 typedef struct {
@@ -42,6 +47,9 @@ typedef struct {
     int64_t motion_dx_q, motion_dy_q; /* how far it moved between the last two such frames */
     uint8_t has_next_offsets;
     int64_t next_dx_q, next_dy_q;
+    /* TRACK_TARGET 1: the last fixes (oldest first), for the line fitted through them */
+    uint8_t fixes;
+    int64_t fix_t_us[EYES_TRACK_FIT_FIXES], fix_yaw_cdeg[EYES_TRACK_FIT_FIXES];
 } eyes_predictive;
 
 /* lens.py: a displacement in 1/256 px as cdeg, and back. */
@@ -52,6 +60,14 @@ void eyes_predictive_reset(eyes_predictive *law);
 /* One frame: 1 when the reference should be renewed to this frame. */
 int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                             const eyes_tracking_gains *gains);
+/* One frame with TRACK_TARGET 1: the moving region's bearing (or none) instead of the flow, in
+ * yaw; pitch holds the attitude (pitch_cdeg) of the first frame with a fix. t_frame_us is the
+ * frame's exposure time. */
+void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
+                             int64_t t_frame_us, int64_t pitch_cdeg,
+                             const eyes_tracking_gains *gains);
+/* The yaw bearing the law expects at t_us; 0 when it has measured nothing yet. */
+int eyes_predictive_expected_yaw(const eyes_predictive *law, int64_t t_us, int64_t *yaw_cdeg);
 /* The frame just measured became the reference. */
 void eyes_predictive_rebase(eyes_predictive *law, const eyes_measurement *frame);
 /* The whole-pixel shift to measure the next frame around (the paper's method, while
