@@ -98,7 +98,7 @@ def _timing(figure: Figure, result: ExperimentResult) -> None:
 
 def _track(figure: Figure, result: ExperimentResult) -> None:
     walk_axes, scenes_axes, sweep_axes = figure.subplots(3, 1)
-    walk = _panel(walk_axes, "A person crossing at 1.4 m/s, 1.5 m away, plain wall (paper flow)",
+    walk = _panel(walk_axes, "A person crossing at 1.4 m/s, 1.5 m away, plain wall",
                   "time after the person starts (s)", "angle (deg)")
     first = True
     for index, key in enumerate(k for k in result.series if k.startswith("error_")):
@@ -107,11 +107,11 @@ def _track(figure: Figure, result: ExperimentResult) -> None:
             walk.plot(cols["t_s"], cols["target_deg"], color=COLOURS[1], linewidth=2,
                       linestyle="--", label="person")
             first = False
-        law = key.removeprefix("error_")
+        law, method = key.removeprefix("error_").split("_")
         walk.plot(cols["t_s"], cols["yaw_deg"], color=COLOURS[(index * 2) % 6], linewidth=2,
-                  label=f"heading, {law} law")
+                  label=f"heading, {law} law, {method}")
         walk.plot(cols["t_s"], cols["error_deg"], color=COLOURS[(index * 2) % 6], linewidth=1,
-                  linestyle=":", label=f"error, {law} law")
+                  linestyle=":", label=f"error, {law} law, {method}")
     walk.set_ylim(-90, 90)
     walk.legend(loc="upper left", fontsize=8)
     runs = result.runs.columns if result.runs is not None else {}

@@ -38,6 +38,7 @@ from eyes_of_gui.sim.core import NS_PER_S, Emulator
 from eyes_of_gui.sim.experiment_result import ExperimentResult, Figure, Series
 from eyes_of_gui.sim.firmware.control import RC_PERIOD_NS
 from eyes_of_gui.sim.gimbal import GimbalAxis
+from eyes_of_gui.sim.photos import PHOTOS, available_photos
 from eyes_of_gui.sim.scene import SceneOptions
 from eyes_of_gui.sim.targets import rhombus_offsets
 
@@ -258,8 +259,13 @@ def run_rhombus(seed: int = 1, half_diagonal_deg: float = 3.0, period_s: float =
 
 CONTROLS: dict[str, int] = {"paper": 0, "predictive": 1}
 """The tracking-law profiles and their TRACK_CONTROL values."""
-METHODS: dict[str, int] = {"paper": 0, "refined": 1}
-"""The flow methods and their FLOW_METHOD values."""
+METHODS: dict[str, tuple[int, int]] = {"paper": (0, 0), "refined": (1, 0), "region": (0, 1)}
+"""How the target is measured, as (FLOW_METHOD, TRACK_TARGET): the paper's flow, the refined
+flow (both of the whole window), or the moving region (the predictive law only)."""
+PROFILES = (("paper", "paper"), ("paper", "refined"), ("predictive", "paper"),
+            ("predictive", "refined"), ("predictive", "region"))
+"""(law, measurement) pairs the track experiment compares; the last is the default profile."""
+DEFAULT_PROFILE = PROFILES[-1]
 LATENCY_PHASES = 16
 """Events spread evenly over one frame period (an event does not wait for the frame clock)."""
 LATENCY_STEP_DEG = 4.0
@@ -381,6 +387,43 @@ WALK_EXTENT_DEG = 60.0
 WALKER_SCENES = (("wall", "walker", "cross"), ("room", "room", "cross"),
                  ("turn", "walker", "turn"), ("crossing", "crossing", "cross"))
 """(name in the table, scene, path) of the 1.4 m/s walks at 1.5 m."""
+
+
+@dataclass(frozen=True)
+class WorldWalk:
+    """A walk that looks like the world: where, how far, how fast, in front of what."""
+
+    name: str
+    scene: str
+    path: str
+    photo: str | None = None
+    distance_m: float = 1.5
+    walk_mps: float = 1.4
+
+
+WORLD_WALKS = (
+    WorldWalk("wall 1.0 m", "walker", "cross", distance_m=1.0),
+    WorldWalk("wall 2.0 m/s", "walker", "cross", walk_mps=2.0),
+    WorldWalk("room 3.0 m 1.0 m/s", "room", "cross", distance_m=3.0, walk_mps=1.0),
+    WorldWalk("room 2.0 m 1.8 m/s", "room", "cross", distance_m=2.0, walk_mps=1.8),
+    WorldWalk("room 1.0 m", "room", "cross", distance_m=1.0),
+    WorldWalk("room turn", "room", "turn"),
+)
+"""Walks of the default profile besides the four scenes: near, far, brisk, slow, in the
+textured room; the walkers in front of each photograph are added by ``world_walks``."""
+
+
+def world_walks() -> tuple[WorldWalk, ...]:
+    """``WORLD_WALKS`` plus, for each photograph installed (``photos.available_photos``), the
+    1.4 m/s walker at 1.5 m in front of it, and the walker who stops and turns back and the
+    crossing pair in front of the first."""
+    photos = available_photos()
+    walks = tuple(WorldWalk(f"photo {name}", "walker", "cross", photo=name) for name in photos)
+    if photos:
+        walks += (WorldWalk(f"photo {photos[0]} turn", "walker", "turn", photo=photos[0]),
+                  WorldWalk(f"photo {photos[0]} crossing", "crossing", "cross",
+                            photo=photos[0]))
+    return walks + WORLD_WALKS
 TRACK_START_S = 3.0
 
 
@@ -399,19 +442,27 @@ class TrackRun:
     series: dict[str, np.ndarray]
 
 
+def _set_profile(session: _Session, control: str, method: str) -> None:
+    """The tracking law and how it measures the target (``CONTROLS``, ``METHODS``)."""
+    flow_method, target = METHODS[method]
+    session.command(m.SetParam(m.ParamId.TRACK_CONTROL, CONTROLS[control]))
+    session.command(m.SetParam(m.ParamId.FLOW_METHOD, flow_method))
+    session.command(m.SetParam(m.ParamId.TRACK_TARGET, target))
+
+
 def track_run(seed: int, *, scene: str, path: str, control: str, method: str,
               speed_dps: float = 10.0, amplitude_deg: float = WALK_EXTENT_DEG,
-              settle_s: float = 0.0, label: str | None = None) -> TrackRun:
+              settle_s: float = 0.0, label: str | None = None, photo: str | None = None,
+              distance_m: float = 1.5, walk_mps: float = 1.4) -> TrackRun:
     """Track one target: reference at 0.6 s, tracking from 1.2 s, the target moves from
     ``TRACK_START_S``. The error is the platform's heading (IMU yaw) minus the target's
     azimuth (ground truth), from ``settle_s`` after the start to the end of the motion;
     tracked while it stays within ``TRACKED_ERROR_PX`` pixels."""
     config = EmulatorConfig(seed=seed, scene=SceneOptions(
         name=scene, path=path, target_speed_dps=speed_dps, amplitude_deg=amplitude_deg,
-        start_s=TRACK_START_S))
+        start_s=TRACK_START_S, photo=photo, distance_m=distance_m, walk_mps=walk_mps))
     session = _Session(config)
-    session.command(m.SetParam(m.ParamId.TRACK_CONTROL, CONTROLS[control]))
-    session.command(m.SetParam(m.ParamId.FLOW_METHOD, METHODS[method]))
+    _set_profile(session, control, method)
     session.run(0.6)
     session.command(m.SetReference())
     session.run(0.6)
@@ -455,8 +506,7 @@ def tracked_step(seed: int, control: str, method: str = "paper", step_deg: float
     config = EmulatorConfig(seed=seed, mode="tracking", scene=SceneOptions(
         name="walker", path="step", amplitude_deg=step_deg, start_s=t_jump))
     session = _Session(config)
-    session.command(m.SetParam(m.ParamId.TRACK_CONTROL, CONTROLS[control]))
-    session.command(m.SetParam(m.ParamId.FLOW_METHOD, METHODS[method]))
+    _set_profile(session, control, method)
     session.run(t_jump + window_s)
     att = session.attitude_arrays()
     t, yaw = att["t_s"] - t_jump, att["yaw_deg"]
@@ -469,60 +519,76 @@ def tracked_step(seed: int, control: str, method: str = "paper", step_deg: float
             "settle_ms": settle * 1000, "t_s": t[t >= -0.3], "response": response[t >= -0.3]}
 
 
+def _walk_speed_dps(walk: WorldWalk) -> float:
+    """The walk's peak angular speed: walking speed over the closest distance."""
+    return math.degrees(walk.walk_mps / walk.distance_m)
+
+
 def run_track(seed: int = 1, speeds_dps: Sequence[float] | None = None,
               quick: bool = False) -> ExperimentResult:
-    """Each tracking law with each flow method: constant angular speeds (walkers circling at
-    1.5 m, from standing) and the 1.4 m/s walks at 1.5 m in each scene; one row per run in
-    ``track_summary.csv``; the fastest constant speed tracked; the tracked 4 deg step."""
+    """Each tracking law with each way of measuring the target: constant angular speeds
+    (walkers circling at 1.5 m, from standing) and the 1.4 m/s walks at 1.5 m in each scene;
+    then the default profile (and the window's flow beside it) on the walks that look like the
+    world (``world_walks``); one row per run in ``track_summary.csv``; the fastest constant
+    speed tracked; the tracked 4 deg step."""
     if speeds_dps is None:
         speeds_dps = QUICK_SWEEP_DPS if quick else SWEEP_DPS
     scenes = WALKER_SCENES[:1] if quick else WALKER_SCENES
     config = EmulatorConfig(seed=seed, scene=SceneOptions(name="walker"))
-    result = ExperimentResult("track", "Tracking people and constant-speed targets at 1.5 m",
+    result = ExperimentResult("track", "Tracking people and constant-speed targets",
                               config=config.to_query())
     limit_deg = tracked_error_limit_deg(config)
     runs: list[TrackRun] = []
     sweep: dict[str, list[float]] = {"speed_dps": [float(v) for v in speeds_dps]}
     fastest_of: dict[str, float] = {}
-    for control in CONTROLS:
-        for method in METHODS:
-            combo = f"{control} law, {method} flow"
-            worst_errors = []
-            fastest = 0.0
-            for speed in speeds_dps:
-                run = track_run(seed, scene="walker", path="sweep", control=control,
-                                method=method, speed_dps=float(speed),
-                                amplitude_deg=sweep_amplitude_deg(float(speed)),
-                                settle_s=SETTLE_S, label="constant")
-                runs.append(run)
-                worst_errors.append(run.max_error_deg)
-                if run.tracked:
-                    fastest = max(fastest, float(speed))
-            sweep[f"max_error_deg ({combo})"] = worst_errors
-            fastest_of[control] = max(fastest_of.get(control, 0.0), fastest)
-            result.figures.append(Figure(
-                f"fastest tracked, {combo}", fastest, "deg/s", None, None,
-                f"constant speed from standing; error <= {TRACKED_ERROR_PX:g} px "
-                f"({limit_deg:.1f} deg) after the first second"))
-            for name, scene, path in scenes:
-                run = track_run(seed, scene=scene, path=path, control=control, method=method,
-                                label=name)
-                runs.append(run)
-                if name == "wall" or method == "paper":
-                    result.figures.append(Figure(
-                        f"{name} walk RMS error, {combo}", run.rms_error_deg, "deg", None, None,
-                        f"1.4 m/s at 1.5 m (peak {run.speed_deg_s:.1f} deg/s), start to "
-                        f"finish; max {run.max_error_deg:.1f} deg"))
-                if name == "wall" and method == "paper":
-                    result.series[f"error_{control}"] = Series(run.series)
-    for control in CONTROLS:
-        step = tracked_step(seed, control)
-        result.figures.append(Figure(f"tracked 4 deg step overshoot, {control} law", float(
-            step["overshoot_pct"]), "%", None, None, "a person stepping aside, paper flow"))
-        result.figures.append(Figure(f"tracked 4 deg step settling, {control} law", float(
+    for control, method in PROFILES:
+        combo = f"{control} law, {method}"
+        worst_errors = []
+        fastest = 0.0
+        for speed in speeds_dps:
+            run = track_run(seed, scene="walker", path="sweep", control=control,
+                            method=method, speed_dps=float(speed),
+                            amplitude_deg=sweep_amplitude_deg(float(speed)),
+                            settle_s=SETTLE_S, label="constant")
+            runs.append(run)
+            worst_errors.append(run.max_error_deg)
+            if run.tracked:
+                fastest = max(fastest, float(speed))
+        sweep[f"max_error_deg ({combo})"] = worst_errors
+        fastest_of[control] = max(fastest_of.get(control, 0.0), fastest)
+        result.figures.append(Figure(
+            f"fastest tracked, {combo}", fastest, "deg/s", None, None,
+            f"constant speed from standing; error <= {TRACKED_ERROR_PX:g} px "
+            f"({limit_deg:.1f} deg) after the first second"))
+        for name, scene, path in scenes:
+            run = track_run(seed, scene=scene, path=path, control=control, method=method,
+                            label=name)
+            runs.append(run)
+            if name == "wall" or method != "refined":
+                result.figures.append(_walk_figure(f"{name} walk RMS error, {combo}", run,
+                                                   "1.4 m/s at 1.5 m"))
+            if name == "wall" and (control, method) in (("paper", "paper"), DEFAULT_PROFILE):
+                result.series[f"error_{control}_{method}"] = Series(run.series)
+    walks = () if quick else world_walks()
+    for control, method in (("predictive", "paper"), DEFAULT_PROFILE):
+        for walk in walks:
+            run = track_run(seed, scene=walk.scene, path=walk.path, control=control,
+                            method=method, label=walk.name, photo=walk.photo,
+                            distance_m=walk.distance_m, walk_mps=walk.walk_mps)
+            runs.append(run)
+            result.figures.append(_walk_figure(
+                f"{walk.name} walk RMS error, {control} law, {method}", run,
+                f"{walk.walk_mps:g} m/s at {walk.distance_m:g} m (peak "
+                f"{_walk_speed_dps(walk):.0f} deg/s)"))
+    for control, method in (("paper", "paper"), ("predictive", "paper"), DEFAULT_PROFILE):
+        step = tracked_step(seed, control, method)
+        combo = f"{control} law, {method}"
+        result.figures.append(Figure(f"tracked 4 deg step overshoot, {combo}", float(
+            step["overshoot_pct"]), "%", None, None, "a person stepping aside"))
+        result.figures.append(Figure(f"tracked 4 deg step settling, {combo}", float(
             step["settle_ms"]), "ms", None, None, "to within 5 % for good"))
-        result.series[f"step_{control}"] = Series({"t_s": np.asarray(step["t_s"]),
-                                                   "response": np.asarray(step["response"])})
+        result.series[f"step_{control}_{method}"] = Series({
+            "t_s": np.asarray(step["t_s"]), "response": np.asarray(step["response"])})
     result.series["sweep"] = Series({k: np.array(v) for k, v in sweep.items()})
     result.runs = Series({
         "scene": np.array([r.scene for r in runs]),
@@ -536,7 +602,18 @@ def run_track(seed: int = 1, speeds_dps: Sequence[float] | None = None,
     })
     result.footer.append("fastest tracked: " + ", ".join(
         f"{fastest_of[c]:g} deg/s ({c})" for c in CONTROLS))
+    missing = sorted(set(PHOTOS) - set(available_photos()))
+    if missing and not quick:
+        result.footer.append("photographs left out (scikit-image is not installed): "
+                             + ", ".join(missing))
     return result
+
+
+def _walk_figure(name: str, run: TrackRun, what: str) -> Figure:
+    """A walk's RMS error, with its largest error and whether it stayed within 2 px."""
+    verdict = "tracked" if run.tracked else "lost"
+    return Figure(name, run.rms_error_deg, "deg", None, None,
+                  f"{what}, start to finish; max {run.max_error_deg:.1f} deg, {verdict}")
 
 
 RUNNERS: dict[str, Callable[..., ExperimentResult]] = {

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from eyes_of_gui.sim.panorama import Panorama, load_image, procedural
+from eyes_of_gui.sim.photos import photo_panorama
 from eyes_of_gui.sim.targets import LINEAR_PATHS, LightSource, Trajectory, Walker
 
 SCENES = ("lab", "walker", "sun", "room", "crossing")
@@ -50,6 +51,8 @@ class SceneOptions:
     walk_mps: float = 1.4
     """Walking speed of the straight walks (``cross``, ``turn``)."""
     panorama_file: str | None = None
+    photo: str | None = None
+    """A photograph's panorama (``photos.PHOTOS``) instead of the procedural one."""
 
     def __post_init__(self) -> None:
         if self.name not in SCENES:
@@ -171,6 +174,8 @@ def build_scene(options: SceneOptions, seed: int) -> Scene:
              "crossing": "wall"}[options.name]
     if options.panorama_file:
         panorama = load_image(options.panorama_file)
+    elif options.photo:
+        panorama = photo_panorama(options.photo)
     else:
         panorama = procedural(style, seed)
     if options.name == "lab":
