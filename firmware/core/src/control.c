@@ -138,6 +138,7 @@ static void target_view(const eyes_core *core, eyes_target_frame *view)
     view->t_us = (int64_t)(core->mid_ns / NS_PER_US);
     view->yaw_cdeg = eyes_round_half_away(core->mid_attitude.yaw_deg * 100);
     view->pitch_cdeg = eyes_round_half_away(core->mid_attitude.pitch_deg * 100);
+    view->rows = &core->target_rows;
     view->fov_cdeg = PARAM(core, LENS_FOV_CDEG);
     view->width = core->config.width;
     view->height = core->config.height;
@@ -182,4 +183,19 @@ void eyes_target_keep(eyes_core *core)
     frame_pixels(core, pixels);
     eyes_target_remember(&core->target, pixels, (unsigned)core->config.width * core->config.height,
                          &view);
+}
+
+void eyes_target_sample_row(eyes_core *core, unsigned row, uint64_t t_ns)
+{
+    eyes_attitude a;
+    eyes_target_rows *rows = &core->target_rows;
+    if (row == 0) {
+        rows->ok = 1;
+    }
+    if (row >= EYES_MAX_HEIGHT || eyes_port_read_attitude(core->port, t_ns, EYES_ATT_ANGLES, &a) < 0) {
+        rows->ok = 0;
+        return;
+    }
+    rows->yaw_cdeg[row] = (int32_t)eyes_round_half_away(a.yaw_deg * 100);
+    rows->pitch_cdeg[row] = (int32_t)eyes_round_half_away(a.pitch_deg * 100);
 }

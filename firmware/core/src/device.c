@@ -264,6 +264,9 @@ static void acquire(eyes_core *core, uint64_t t_ns)
     for (uint32_t k = core->pixels_read; k < done; k++) {
         uint64_t t_pixel = core->frame_start_ns + c->t3_ns + (uint64_t)k * (c->t1_ns + c->t2_ns)
                            + c->t1_ns;
+        if (k % c->width == 0) {
+            eyes_target_sample_row(core, k / c->width, t_pixel);
+        }
         for (unsigned side = 0; side < EYES_SENSORS; side++) {
             int reg = eyes_port_sensor_read_pixel(core->port, side, k, t_pixel);
             uint8_t value = 0;

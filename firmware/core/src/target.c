@@ -42,11 +42,12 @@ static int source_of(unsigned i, int64_t shift_q, unsigned size, unsigned *i0, u
     return 1;
 }
 
-/* One sensor: the previous frame derotated (bilinear), its brightness matched to this frame's,
- * and the excess of each pixel's difference over its allowance summed into `out`. */
+/* One sensor: the previous frame derotated (bilinear, each row by its own shift), its
+ * brightness matched to this frame's, and the excess of each pixel's difference over its
+ * allowance summed into `out`. */
 static void region_of(const uint8_t *previous, const uint8_t *current, unsigned width,
-                      unsigned height, int64_t shift_x_q, int64_t shift_y_q, int gated,
-                      int64_t gate_col_q, region_sums *out)
+                      unsigned height, const int32_t *shift_x_q, const int32_t *shift_y_q,
+                      int gated, int64_t gate_col_q, region_sums *out)
 {
     int16_t warped[EYES_MAX_PIXELS]; /* 1/256 level; -1 where the previous frame has nothing */
     int64_t sum_current = 0, sum_warped = 0;
@@ -54,10 +55,10 @@ static void region_of(const uint8_t *previous, const uint8_t *current, unsigned 
     for (unsigned r = 0; r < height; r++) {
         unsigned r0, r1, c0, c1;
         int32_t b, a;
-        int row_ok = source_of(r, shift_y_q, height, &r0, &r1, &b);
+        int row_ok = source_of(r, shift_y_q[r], height, &r0, &r1, &b);
         for (unsigned c = 0; c < width; c++) {
             unsigned k = r * width + c;
-            if (!row_ok || !source_of(c, shift_x_q, width, &c0, &c1, &a)) {
+            if (!row_ok || !source_of(c, shift_x_q[r], width, &c0, &c1, &a)) {
                 warped[k] = -1;
                 continue;
             }
@@ -124,12 +125,21 @@ void eyes_target_find(const eyes_target_memory *memory,
         return;
     }
     int64_t fov = frame->fov_cdeg, w = frame->width, h = frame->height;
-    /* turning right moves the background left, turning up moves it down */
-    int64_t shift_x_q = -eyes_cdeg_to_flow_q(frame->yaw_cdeg - memory->yaw_cdeg, fov, w);
-    int64_t shift_y_q = eyes_cdeg_to_flow_q(frame->pitch_cdeg - memory->pitch_cdeg, fov, w);
-    if (shift_x_q >= (w - 3) * Q || -shift_x_q >= (w - 3) * Q || shift_y_q >= (h - 3) * Q
-        || -shift_y_q >= (h - 3) * Q) {
-        return; /* the two frames share too little */
+    int32_t shift_x_q[EYES_MAX_HEIGHT], shift_y_q[EYES_MAX_HEIGHT];
+    int rows = frame->rows != NULL && frame->rows->ok && memory->rows.ok;
+    for (unsigned r = 0; r < frame->height; r++) {
+        int64_t d_yaw = rows ? (int64_t)frame->rows->yaw_cdeg[r] - memory->rows.yaw_cdeg[r]
+                             : frame->yaw_cdeg - memory->yaw_cdeg;
+        int64_t d_pitch = rows ? (int64_t)frame->rows->pitch_cdeg[r] - memory->rows.pitch_cdeg[r]
+                               : frame->pitch_cdeg - memory->pitch_cdeg;
+        /* turning right moves the background left, turning up moves it down */
+        int64_t sx = -eyes_cdeg_to_flow_q(d_yaw, fov, w);
+        int64_t sy = eyes_cdeg_to_flow_q(d_pitch, fov, w);
+        if (sx >= (w - 3) * Q || -sx >= (w - 3) * Q || sy >= (h - 3) * Q || -sy >= (h - 3) * Q) {
+            return; /* the two frames share too little */
+        }
+        shift_x_q[r] = (int32_t)sx;
+        shift_y_q[r] = (int32_t)sy;
     }
     int64_t centre_x_q = (w - 1) * Q / 2, centre_y_q = (h - 1) * Q / 2;
     int64_t total = 0, yaw_sum = 0, pitch_sum = 0;
@@ -177,5 +187,10 @@ void eyes_target_remember(eyes_target_memory *memory,
     memory->t_us = frame->t_us;
     memory->yaw_cdeg = frame->yaw_cdeg;
     memory->pitch_cdeg = frame->pitch_cdeg;
+    if (frame->rows != NULL) {
+        memory->rows = *frame->rows;
+    } else {
+        memory->rows.ok = 0;
+    }
     memory->has_previous = 1;
 }

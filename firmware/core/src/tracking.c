@@ -25,9 +25,22 @@ int64_t eyes_cdeg_to_flow_q(int64_t angle_cdeg, int64_t fov_cdeg, int64_t width)
     return eyes_round_divide(angle_cdeg * width * EYES_FLOW_SCALE, fov_cdeg);
 }
 
+static int64_t clamp64(int64_t v, int64_t limit)
+{
+    return v > limit ? limit : (v < -limit ? -limit : v);
+}
+
 static int64_t filter_at(const eyes_axis_filter *f, int64_t t_us)
 {
-    return f->bearing_cdeg + eyes_round_divide(f->rate_cdeg_s * (t_us - f->t_us), US_PER_S);
+    int64_t dt = t_us - f->t_us;
+    int64_t at = f->bearing_cdeg + eyes_round_divide(f->rate_cdeg_s * dt, US_PER_S);
+    if (f->accel_cdeg_s2 != 0) {
+        int64_t reach = dt > EYES_TRACK_ACCEL_HORIZON_US ? EYES_TRACK_ACCEL_HORIZON_US : dt;
+        /* a dt^2 / 2, in two steps so that the products stay within int64 */
+        at += eyes_round_divide(eyes_round_divide(f->accel_cdeg_s2 * reach, US_PER_S) * reach,
+                                2 * US_PER_S);
+    }
+    return at;
 }
 
 /* One measurement; rate increments wait one frame for a residual of the same sign and at
@@ -66,7 +79,7 @@ static void filter_hold(eyes_axis_filter *f, int64_t t_us)
 {
     if (f->ready) {
         f->bearing_cdeg = filter_at(f, t_us);
-        f->rate_cdeg_s = f->pending_cdeg_s = f->residual_cdeg = 0;
+        f->rate_cdeg_s = f->pending_cdeg_s = f->residual_cdeg = f->accel_cdeg_s2 = 0;
         f->t_us = t_us;
     }
 }
@@ -170,33 +183,31 @@ int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
     return gains->renew_permille > 0 && reach > limit;
 }
 
-static void drop_oldest_fix(eyes_predictive *law)
+/* The moving region's bearing: an alpha-beta-gamma filter (bearing, rate, acceleration). A
+ * walker's bearing accelerates as they come closest; a constant-rate filter lags there and
+ * overshoots where they slow down. */
+static void filter_track(eyes_axis_filter *f, int64_t measured_cdeg, int64_t t_us)
 {
-    size_t kept = (size_t)law->fixes - 1u;
-    memmove(law->fix_t_us, law->fix_t_us + 1, sizeof(law->fix_t_us[0]) * kept);
-    memmove(law->fix_yaw_cdeg, law->fix_yaw_cdeg + 1, sizeof(law->fix_yaw_cdeg[0]) * kept);
-    law->fixes--;
-}
-
-/* The least-squares line through the fixes kept: bearing at the newest and rate. */
-static void fit_line(const eyes_predictive *law, int64_t *bearing_cdeg, int64_t *rate_cdeg_s)
-{
-    int64_t n = law->fixes, t_last = law->fix_t_us[n - 1];
-    int64_t st = 0, sy = 0, stt = 0, sty = 0;
-    for (int64_t i = 0; i < n; i++) {
-        int64_t t = law->fix_t_us[i] - t_last, y = law->fix_yaw_cdeg[i];
-        st += t;
-        sy += y;
-        stt += t * t;
-        sty += t * y;
+    int64_t dt = t_us - f->t_us;
+    if (!f->ready || dt <= 0) {
+        f->bearing_cdeg = measured_cdeg;
+        f->rate_cdeg_s = f->accel_cdeg_s2 = f->pending_cdeg_s = f->residual_cdeg = 0;
+        f->t_us = t_us;
+        f->ready = 1;
+        return;
     }
-    int64_t spread = n * stt - st * st;
-    int64_t rate = spread > 0 ? eyes_round_divide((n * sty - st * sy) * US_PER_S, spread) : 0;
-    rate = rate > EYES_TRACK_MAX_RATE_CDEG_S ? EYES_TRACK_MAX_RATE_CDEG_S : rate;
-    rate = rate < -EYES_TRACK_MAX_RATE_CDEG_S ? -EYES_TRACK_MAX_RATE_CDEG_S : rate;
-    *rate_cdeg_s = rate;
-    /* the line's value at the newest fix: mean(y) - rate * mean(t) */
-    *bearing_cdeg = eyes_round_divide(sy * US_PER_S - rate * st, n * US_PER_S);
+    int64_t predicted = filter_at(f, t_us);
+    int64_t rate = f->rate_cdeg_s + eyes_round_divide(f->accel_cdeg_s2 * dt, US_PER_S);
+    int64_t residual = measured_cdeg - predicted;
+    f->bearing_cdeg = predicted + eyes_round_divide(EYES_TRACK_REGION_ALPHA * residual, PERMILLE);
+    rate += eyes_round_divide(EYES_TRACK_REGION_BETA * residual * US_PER_S, PERMILLE * dt);
+    f->rate_cdeg_s = clamp64(rate, EYES_TRACK_MAX_RATE_CDEG_S);
+    /* 2 gamma r / dt^2, in two steps */
+    int64_t accel = eyes_round_divide(2 * EYES_TRACK_REGION_GAMMA * residual * US_PER_S,
+                                      PERMILLE * dt);
+    accel = f->accel_cdeg_s2 + eyes_round_divide(accel * US_PER_S, dt);
+    f->accel_cdeg_s2 = clamp64(accel, EYES_TRACK_MAX_ACCEL_CDEG_S2);
+    f->t_us = t_us;
 }
 
 void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
@@ -204,28 +215,20 @@ void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
                              const eyes_tracking_gains *gains)
 {
     if (!fix->valid) {
-        /* nothing moved: the target stopped (or left); hold where it was last seen */
+        /* nothing moved: the target stopped (or left); hold where it was last seen, and start
+         * afresh from the next fix */
         law->invalid_frames++;
         filter_hold(&law->yaw, t_frame_us);
         filter_hold(&law->pitch, t_frame_us);
+        law->restart = 1;
         return;
     }
+    if (law->restart) {
+        law->yaw.ready = 0;
+        law->restart = 0;
+    }
     law->invalid_frames = 0;
-    /* fixes older than the fit's span say nothing of the motion now */
-    while (law->fixes > 0 && fix->t_us - law->fix_t_us[0] > EYES_TRACK_FIT_SPAN_US) {
-        drop_oldest_fix(law);
-    }
-    if (law->fixes == EYES_TRACK_FIT_FIXES) {
-        drop_oldest_fix(law);
-    }
-    law->fix_t_us[law->fixes] = fix->t_us;
-    law->fix_yaw_cdeg[law->fixes] = fix->yaw_cdeg;
-    law->fixes++;
-    eyes_axis_filter *yaw = &law->yaw;
-    fit_line(law, &yaw->bearing_cdeg, &yaw->rate_cdeg_s);
-    yaw->t_us = fix->t_us;
-    yaw->pending_cdeg_s = yaw->residual_cdeg = 0;
-    yaw->ready = 1;
+    filter_track(&law->yaw, fix->yaw_cdeg, fix->t_us);
     /* pitch stays where the platform looked when the target was found: a person's moving
      * parts (legs, arms) are not where their face is, and at 1 m they fill the view's height */
     filter_update(&law->pitch, pitch_cdeg, fix->t_us, 0, 0);

@@ -20,11 +20,19 @@
 #define EYES_TARGET_GATE_PX 5              /* columns searched either side of the prediction */
 #define EYES_TARGET_TOE_CDEG 400           /* each camera's toe-out from the platform's axis */
 
+/* The attitude when each row was read (the readout takes the whole frame: rows read while the
+ * platform turns see the scene turned by different amounts). */
+typedef struct {
+    uint8_t ok; /* every row of the frame has one */
+    int32_t yaw_cdeg[EYES_MAX_HEIGHT], pitch_cdeg[EYES_MAX_HEIGHT];
+} eyes_target_rows;
+
 typedef struct {
     uint8_t has_previous;
     uint8_t previous[EYES_SENSORS][EYES_MAX_PIXELS];
     uint8_t previous_ok[EYES_SENSORS];
     int64_t t_us, yaw_cdeg, pitch_cdeg; /* the previous frame's exposure and attitude */
+    eyes_target_rows rows;              /* and its rows' */
 } eyes_target_memory;
 
 /* One frame's view of the target. */
@@ -38,6 +46,7 @@ typedef struct {
 /* What the search needs besides the frames. */
 typedef struct {
     int64_t t_us, yaw_cdeg, pitch_cdeg; /* this frame's exposure and attitude */
+    const eyes_target_rows *rows; /* each row's attitude, or NULL: the exposure's for all */
     int64_t fov_cdeg;
     unsigned width, height;
     uint8_t gated;            /* search only around the bearing the law expects */

@@ -16,8 +16,12 @@
 #define EYES_TRACK_COAST_FRAMES 3
 #define EYES_TRACK_ROLL_LEVER_PERMILLE 140
 #define EYES_TRACK_MAX_SHIFT_PX 3
-#define EYES_TRACK_FIT_FIXES 3 /* the moving region's bearing and rate: a line through these */
-#define EYES_TRACK_FIT_SPAN_US 700000 /* ... that are at most this much older than the newest */
+/* TRACK_TARGET 1: an alpha-beta-gamma filter on the moving region's yaw bearing (1/1000) */
+#define EYES_TRACK_REGION_ALPHA 900
+#define EYES_TRACK_REGION_BETA 600
+#define EYES_TRACK_REGION_GAMMA 150
+#define EYES_TRACK_MAX_ACCEL_CDEG_S2 50000   /* 500 deg/s^2 */
+#define EYES_TRACK_ACCEL_HORIZON_US 600000   /* the acceleration is extrapolated this far at most */
 
 typedef struct {
     int64_t alpha_permille, beta_permille, lead_us, renew_permille, roll_permille, fov_cdeg;
@@ -35,6 +39,7 @@ typedef struct {
 
 typedef struct {
     int64_t bearing_cdeg, rate_cdeg_s, t_us, pending_cdeg_s, residual_cdeg;
+    int64_t accel_cdeg_s2; /* TRACK_TARGET 1 only; 0 otherwise */
     uint8_t ready;
 } eyes_axis_filter;
 
@@ -47,9 +52,7 @@ typedef struct {
     int64_t motion_dx_q, motion_dy_q; /* how far it moved between the last two such frames */
     uint8_t has_next_offsets;
     int64_t next_dx_q, next_dy_q;
-    /* TRACK_TARGET 1: the last fixes (oldest first), for the line fitted through them */
-    uint8_t fixes;
-    int64_t fix_t_us[EYES_TRACK_FIT_FIXES], fix_yaw_cdeg[EYES_TRACK_FIT_FIXES];
+    uint8_t restart; /* TRACK_TARGET 1: the next fix starts the yaw filter afresh */
 } eyes_predictive;
 
 /* lens.py: a displacement in 1/256 px as cdeg, and back. */
