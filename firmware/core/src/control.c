@@ -4,8 +4,8 @@
  * predictive law's, tracking.c, on every frame); the core clamps them to the angle limits
  * (GIMBAL_LIMIT while the last one sent to any axis was clamped or at the stop). With
  * TRACK_TARGET 1 the predictive law is fed by the moving region of each frame (target.c,
- * eyes_track_region here). The paper's law (TRACKING, fused flow valid): the new pitch/yaw setpoint is the IMU attitude at
- * mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused flow at the lens model's pixel
+ * eyes_track_region here). The paper's law (TRACKING, fused flow valid): the new pitch/yaw
+ * setpoint is the IMU attitude at mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused flow at the lens model's pixel
  * angle LENS_FOV_CDEG / width. Content moved right (+dx) turns the platform right (+yaw), content
  * moved down (+dy) tilts it down. Integer arithmetic except where the model keeps degrees in
  * doubles (the setpoints it hands the gimbal). */
@@ -192,7 +192,8 @@ void eyes_target_sample_row(eyes_core *core, unsigned row, uint64_t t_ns)
     if (row == 0) {
         rows->ok = 1;
     }
-    if (row >= EYES_MAX_HEIGHT || eyes_port_read_attitude(core->port, t_ns, EYES_ATT_ANGLES, &a) < 0) {
+    if (row >= EYES_MAX_HEIGHT
+        || eyes_port_read_attitude(core->port, t_ns, EYES_ATT_ANGLES, &a) < 0) {
         rows->ok = 0;
         return;
     }

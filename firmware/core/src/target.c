@@ -86,6 +86,10 @@ static void region_of(const uint8_t *previous, const uint8_t *current, unsigned 
             if (gated && abs32((int32_t)((int64_t)c * Q - gate_col_q)) > EYES_TARGET_GATE_PX * Q) {
                 continue;
             }
+            if (current[k] >= EYES_TARGET_FULL_SCALE
+                || warped[k] > (EYES_TARGET_FULL_SCALE - 1) * Q) {
+                continue; /* saturated: how much brighter it got is not known */
+            }
             int32_t predicted = (warped[k] * gain + GAIN_ONE / 2) / GAIN_ONE;
             int32_t difference = abs32((int32_t)current[k] * Q - predicted);
             int32_t grad_current = (abs32((int32_t)current[k + 1] - current[k - 1])

@@ -18,6 +18,7 @@
 #define EYES_TARGET_SLOPE_Q8 32            /* allowance per level of gradient (1/8)  */
 #define EYES_TARGET_MIN_WEIGHT_Q8 (10 * 256) /* evidence below this is no target */
 #define EYES_TARGET_GATE_PX 5              /* columns searched either side of the prediction */
+#define EYES_TARGET_FULL_SCALE 63           /* a 6-bit pixel at this is saturated */
 #define EYES_TARGET_TOE_CDEG 400           /* each camera's toe-out from the platform's axis */
 
 /* The attitude when each row was read (the readout takes the whole frame: rows read while the
