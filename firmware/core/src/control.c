@@ -5,10 +5,10 @@
  * (GIMBAL_LIMIT while the last one sent to any axis was clamped or at the stop). With
  * TRACK_TARGET 1 the predictive law is fed by the moving region of each frame (target.c,
  * eyes_track_region here). The paper's law (TRACKING, fused flow valid): the new pitch/yaw
- * setpoint is the IMU attitude at mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused flow at the lens model's pixel
- * angle LENS_FOV_CDEG / width. Content moved right (+dx) turns the platform right (+yaw), content
- * moved down (+dy) tilts it down. Integer arithmetic except where the model keeps degrees in
- * doubles (the setpoints it hands the gimbal). */
+ * setpoint is the IMU attitude at mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused
+ * flow at the lens model's pixel angle LENS_FOV_CDEG / width. Content moved right (+dx) turns
+ * the platform right (+yaw), content moved down (+dy) tilts it down. Integer arithmetic except
+ * where the model keeps degrees in doubles (the setpoints it hands the gimbal). */
 #include "eyes/emath.h"
 #include "internal.h"
 
