@@ -53,8 +53,8 @@ static void region_of(const uint8_t *previous, const uint8_t *current, unsigned 
     int64_t sum_current = 0, sum_warped = 0;
     memset(out, 0, sizeof(*out));
     for (unsigned r = 0; r < height; r++) {
-        unsigned r0, r1, c0, c1;
-        int32_t b, a;
+        unsigned r0 = 0, r1 = 0, c0 = 0, c1 = 0;
+        int32_t b = 0, a = 0;
         int row_ok = source_of(r, shift_y_q[r], height, &r0, &r1, &b);
         for (unsigned c = 0; c < width; c++) {
             unsigned k = r * width + c;

@@ -14,9 +14,11 @@
  */
 #include <inttypes.h>
 #include <stdio.h>
+#include <string.h>
 
 #include "eyes/codec.h"
 #include "eyes/flow.h"
+#include "eyes/target.h"
 #include "m4_vectors.h"
 
 #define COUNT(array) (sizeof(array) / sizeof((array)[0]))
@@ -122,6 +124,43 @@ static uint32_t calibration_ticks(uint32_t n)
     return systick_elapsed(start);
 }
 
+/* The moving region (TRACK_TARGET 1) of one frame pair, both sensors, the platform turned by
+ * 5 deg between them (each row its own attitude), searched around a predicted bearing. */
+static void count_target(double per_tick, const uint8_t *previous, const uint8_t *current)
+{
+    static eyes_target_memory memory;
+    eyes_target_frame frame;
+    eyes_target_rows rows;
+    eyes_target_fix fix;
+    const uint8_t *pixels[EYES_SENSORS] = {previous, previous};
+    memset(&frame, 0, sizeof(frame));
+    memset(&rows, 0, sizeof(rows));
+    rows.ok = 1;
+    frame.rows = &rows;
+    frame.fov_cdeg = 10000;
+    frame.width = frame.height = 18;
+    frame.t_us = 0;
+    eyes_target_reset(&memory);
+    eyes_target_remember(&memory, pixels, 324, &frame);
+    pixels[0] = pixels[1] = current;
+    for (unsigned r = 0; r < 18; r++) {
+        rows.yaw_cdeg[r] = (int32_t)(480 + 2 * r);
+    }
+    frame.t_us = 211300;
+    frame.yaw_cdeg = 500;
+    frame.gated = 1;
+    frame.gate_yaw_cdeg = 1000;
+    const unsigned calls = 20;
+    uint32_t ticks = 0;
+    for (unsigned i = 0; i < calls; i++) {
+        uint32_t start = SYST_CVR;
+        eyes_target_find(&memory, pixels, &frame, &fix);
+        ticks += systick_elapsed(start);
+    }
+    printf("instructions: moving region %.0f per frame (mean of %u, both sensors; fix %s)\n",
+           per_tick * ticks / calls, calls, fix.valid ? "found" : "none");
+}
+
 static void count_instructions(void)
 {
     systick_start();
@@ -152,6 +191,7 @@ static void count_instructions(void)
            per_tick * push_ticks / (frames * 324.0), frames * 324u,
            per_tick * solve_ticks / frames, frames, per_tick * refined_ticks,
            (unsigned)refined.iterations);
+    count_target(per_tick, v->ref, v->cur);
 }
 
 int main(void)
