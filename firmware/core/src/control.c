@@ -4,11 +4,11 @@
  * predictive law's, tracking.c, on every frame); the core clamps them to the angle limits
  * (GIMBAL_LIMIT while the last one sent to any axis was clamped or at the stop). With
  * TRACK_TARGET 1 the predictive law is fed by the moving region of each frame (target.c,
- * eyes_track_region here). The paper's law (TRACKING, fused flow valid): the new pitch/yaw
- * setpoint is the IMU attitude at mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused
- * flow at the lens model's pixel angle LENS_FOV_CDEG / width. Content moved right (+dx) turns
- * the platform right (+yaw), content moved down (+dy) tilts it down. Integer arithmetic except
- * where the model keeps degrees in doubles (the setpoints it hands the gimbal). */
+ * eyes_track_region here). The paper's law (TRACKING, fused flow valid; docs/tracking.md): the
+ * new pitch/yaw setpoint is the IMU attitude at mid-readout plus TRACK_GAIN_PERMILLE / 1000
+ * times the fused flow at the lens model's pixel angle LENS_FOV_CDEG / width. Content moved
+ * right (+dx) turns the platform right (+yaw), content moved down (+dy) tilts it down. Integer
+ * arithmetic except for the degrees in doubles of the setpoints handed to the gimbal. */
 #include "eyes/emath.h"
 #include "internal.h"
 
@@ -167,8 +167,7 @@ void eyes_track_region(eyes_core *core, const eyes_measurement *frame,
                                                            &view.gate_yaw_cdeg);
         eyes_target_find(&core->target, pixels, &view, &fix);
     }
-    eyes_predictive_observe(&core->predictive, &fix, frame->t_exposure_us, frame->pitch_cdeg,
-                            gains);
+    eyes_predictive_observe(&core->predictive, &fix, frame, gains);
 }
 
 void eyes_target_keep(eyes_core *core)

@@ -110,6 +110,21 @@ static void bound_axes(eyes_predictive *law, const eyes_tracking_gains *gains)
     filter_bound(&law->yaw, gains->yaw_limit_cdeg);
 }
 
+/* Roll from the two sensors' rotation, whichever way the target is found. */
+static void measure_roll(eyes_predictive *law, const eyes_measurement *frame,
+                         const eyes_tracking_gains *gains)
+{
+    if (frame->rotation_valid) {
+        int64_t rotation_cdeg = eyes_flow_q_to_cdeg(law->offset_rotation_q + frame->rotation_q,
+                                                    gains->fov_cdeg, gains->width);
+        /* a plate rolled clockwise (+roll) moves the left image down and the right one up */
+        int64_t roll = frame->roll_cdeg
+                       - eyes_round_divide(rotation_cdeg * PERMILLE,
+                                           EYES_TRACK_ROLL_LEVER_PERMILLE);
+        filter_update(&law->roll, roll, frame->t_exposure_us, gains->roll_permille, 0);
+    }
+}
+
 static void coast(eyes_predictive *law, int64_t t_us)
 {
     law->invalid_frames++;
@@ -167,15 +182,7 @@ int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                   gains->beta_permille);
     filter_update(&law->pitch, pitch, frame->t_exposure_us, gains->alpha_permille,
                   gains->beta_permille);
-    if (frame->rotation_valid) {
-        int64_t rotation_cdeg = eyes_flow_q_to_cdeg(law->offset_rotation_q + frame->rotation_q,
-                                                    fov, width);
-        /* a plate rolled clockwise (+roll) moves the left image down and the right one up */
-        int64_t roll = frame->roll_cdeg
-                       - eyes_round_divide(rotation_cdeg * PERMILLE,
-                                           EYES_TRACK_ROLL_LEVER_PERMILLE);
-        filter_update(&law->roll, roll, frame->t_exposure_us, gains->roll_permille, 0);
-    }
+    measure_roll(law, frame, gains);
     bound_axes(law, gains);
     int64_t limit = eyes_round_divide(frame->range_q * gains->renew_permille, PERMILLE);
     int64_t reach = abs64(frame->fused_dx_q) > abs64(frame->fused_dy_q) ? abs64(frame->fused_dx_q)
@@ -211,15 +218,21 @@ static void filter_track(eyes_axis_filter *f, int64_t measured_cdeg, int64_t t_u
 }
 
 void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
-                             int64_t t_frame_us, int64_t pitch_cdeg,
-                             const eyes_tracking_gains *gains)
+                             const eyes_measurement *frame, const eyes_tracking_gains *gains)
 {
+    measure_roll(law, frame, gains);
+    if (!law->yaw.ready || !law->pitch.ready) {
+        /* before anything moved: aim where the platform looks (so roll goes out too) */
+        filter_update(&law->yaw, frame->yaw_cdeg, frame->t_exposure_us, 0, 0);
+        filter_update(&law->pitch, frame->pitch_cdeg, frame->t_exposure_us, 0, 0);
+        law->restart = 1;
+    }
     if (!fix->valid) {
         /* nothing moved: the target stopped (or left); hold where it was last seen, and start
          * afresh from the next fix */
         law->invalid_frames++;
-        filter_hold(&law->yaw, t_frame_us);
-        filter_hold(&law->pitch, t_frame_us);
+        filter_hold(&law->yaw, frame->t_exposure_us);
+        filter_hold(&law->pitch, frame->t_exposure_us);
         law->restart = 1;
         return;
     }
@@ -231,7 +244,7 @@ void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
     filter_track(&law->yaw, fix->yaw_cdeg, fix->t_us);
     /* pitch stays where the platform looked when the target was found: a person's moving
      * parts (legs, arms) are not where their face is, and at 1 m they fill the view's height */
-    filter_update(&law->pitch, pitch_cdeg, fix->t_us, 0, 0);
+    filter_update(&law->pitch, frame->pitch_cdeg, fix->t_us, 0, 0);
     bound_axes(law, gains);
 }
 

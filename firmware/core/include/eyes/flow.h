@@ -6,7 +6,7 @@
  * differences and products in int32, the sums A..E in int32, the determinant and numerators in
  * int64, one division per axis rounded half away from zero, the degeneracy tests in integers
  * (docs/flow.md). The refined method is eyes_of_gui.flow.refined in IEEE double precision,
- * operation for operation (numpy's pairwise summation included), so it too gives the model's
+ * operation for operation (numpy's pairwise summation included), so it too gives its
  * numbers; see docs/firmware.md.
  */
 #ifndef EYES_FLOW_H
@@ -74,7 +74,7 @@ void eyes_flow_fixed(eyes_flow *work, const uint8_t *reference, const uint8_t *c
                      eyes_flow_result *out);
 
 /* The paper's method with the reference read (kx, ky) whole pixels displaced, from whole
- * frames (sim/firmware/flow_pipeline.py shifted_fixed_flow): each window centre (r, c) of the
+ * frames (eyes_of_gui.flow.fixed.estimate_flow_fixed_shifted): each window centre (r, c) of the
  * current frame is compared with reference pixel (r - ky, c - kx), over the centres whose
  * displaced neighbourhood lies in the frame; the result is the shift plus the remainder
  * measured (1/256 px). (0, 0) gives the unshifted sums. */

@@ -1,4 +1,4 @@
-/* The predictive tracking law (TRACK_CONTROL = 1), in integers: sim/firmware/tracking.py.
+/* The predictive tracking law (TRACK_CONTROL = 1), in integers (docs/tracking.md).
  *
  * Per axis the target's bearing is measured once per frame at its exposure time (the attitude
  * then plus the target's image offset through the lens model), an alpha-beta filter with
@@ -64,11 +64,9 @@ void eyes_predictive_reset(eyes_predictive *law);
 int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                             const eyes_tracking_gains *gains);
 /* One frame with TRACK_TARGET 1: the moving region's bearing (or none) instead of the flow, in
- * yaw; pitch holds the attitude (pitch_cdeg) of the first frame with a fix. t_frame_us is the
- * frame's exposure time. */
+ * yaw; pitch holds the attitude of the first frame with a fix; roll as with the flow. */
 void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
-                             int64_t t_frame_us, int64_t pitch_cdeg,
-                             const eyes_tracking_gains *gains);
+                             const eyes_measurement *frame, const eyes_tracking_gains *gains);
 /* The yaw bearing the law expects at t_us; 0 when it has measured nothing yet. */
 int eyes_predictive_expected_yaw(const eyes_predictive *law, int64_t t_us, int64_t *yaw_cdeg);
 /* The frame just measured became the reference. */
