@@ -93,6 +93,7 @@ def test_the_reference_is_renewed_so_the_flow_stays_in_range():
 @pytest.mark.parametrize("roll_permille", [0, 250])
 def test_roll_follows_the_measured_rotation(roll_permille):
     session = _Session(EmulatorConfig(seed=1, scene=SceneOptions(name="lab")))
+    session.command(m.SetParam(m.ParamId.TRACK_TARGET, 0))  # the window's flow measures roll
     session.command(m.SetParam(m.ParamId.TRACK_ROLL_PERMILLE, roll_permille))
     session.run(0.5)
     session.command(m.SetReference())

@@ -220,7 +220,8 @@ static void filter_track(eyes_axis_filter *f, int64_t measured_cdeg, int64_t t_u
 void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
                              const eyes_measurement *frame, const eyes_tracking_gains *gains)
 {
-    measure_roll(law, frame, gains);
+    /* roll holds: the sensors' rotation is measured against the flow's reference, which the
+     * region never renews, and a roll between two frames would turn the one it is found against */
     if (!law->yaw.ready || !law->pitch.ready) {
         /* before anything moved: aim where the platform looks (so roll goes out too) */
         filter_update(&law->yaw, frame->yaw_cdeg, frame->t_exposure_us, 0, 0);

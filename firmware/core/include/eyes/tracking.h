@@ -64,7 +64,7 @@ void eyes_predictive_reset(eyes_predictive *law);
 int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                             const eyes_tracking_gains *gains);
 /* One frame with TRACK_TARGET 1: the moving region's bearing (or none) instead of the flow, in
- * yaw; pitch holds the attitude of the first frame with a fix; roll as with the flow. */
+ * yaw; pitch holds the attitude of the first frame with a fix; roll holds. */
 void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
                              const eyes_measurement *frame, const eyes_tracking_gains *gains);
 /* The yaw bearing the law expects at t_us; 0 when it has measured nothing yet. */
