@@ -118,12 +118,12 @@ def _track(figure: Figure, result: ExperimentResult) -> None:
     scenes = _panel(scenes_axes, "Each walk: RMS (bar) and largest (dot) error, start to finish",
                     "scene, law and flow", "error (deg)")
     walks = [i for i, name in enumerate(runs.get("scene", [])) if name != "constant"]
-    labels = [f"{runs['scene'][i]}\n{runs['control'][i]}/{runs['method'][i]}" for i in walks]
+    labels = [f"{runs['scene'][i]}, {runs['control'][i]}/{runs['method'][i]}" for i in walks]
     positions = np.arange(len(walks))
     scenes.bar(positions, [runs["rms_error_deg"][i] for i in walks], color=COLOURS[0])
     scenes.plot(positions, [runs["max_error_deg"][i] for i in walks], linestyle="none",
                 marker="o", color=COLOURS[1])
-    scenes.set_xticks(positions, labels, fontsize=7)
+    scenes.set_xticks(positions, labels, fontsize=6, rotation=90)
     limit_deg = tracked_error_limit_deg(EmulatorConfig.from_query(result.config))
     scenes.axhline(limit_deg / 2, color=COLOURS[2], linewidth=1, linestyle="--")
     scenes.set_yscale("log")
@@ -146,7 +146,7 @@ DRAWERS: dict[str, Callable[[Figure, ExperimentResult], None]] = {
 
 def save_png(result: ExperimentResult, path: Path) -> Path:
     """Draw ``result`` and write it as a PNG at ``path``; returns the path."""
-    rows = {"step": 1, "track": 3}.get(result.name, 2)
+    rows = {"step": 1, "track": 4}.get(result.name, 2)
     figure = Figure(figsize=(WIDTH_PX / DPI, rows * ROW_HEIGHT_PX / DPI), dpi=DPI,
                     layout="constrained")
     FigureCanvasAgg(figure)

@@ -124,7 +124,9 @@ class ReadoutPanel(QWidget):
         dev.addRow("flags", self._field(
             "flagsLabel", "RUNNING FLOW_ON TRACKING_ON", "STATUS flags", lines=2))
         dev.addRow("errors", self._field(
-            "errorsLabel", "SENSOR_LEFT SENSOR_RIGHT IMU", "STATUS error bits", lines=2))
+            "errorsLabel", "SENSOR_LEFT SENSOR_RIGHT IMU",
+            "STATUS error bits; GIMBAL_LIMIT: an axis is held at its end stop (its *_LIMIT_DEG)",
+            lines=2))
         dev.addRow("device", self._field(
             "deviceFpsLabel", "0000.0 fps (rx 0000.0)",
             "frame rate of the device (from STATUS) and of the frames received"))
