@@ -132,12 +132,43 @@ void eyes_track(eyes_core *core, int32_t fused_dx_q, int32_t fused_dy_q, int32_t
     *d_yaw_cdeg = (int32_t)(new_yaw - old_yaw);
 }
 
-static void target_view(const eyes_core *core, eyes_target_frame *view)
+/* Row r's attitude, between the first row's, the middle pixel's and the last row's (the
+ * attitude changes smoothly over a readout; three samples cost the port three reads). */
+static int32_t row_between(int64_t k, int64_t k_mid, int64_t k_last, int64_t first, int64_t mid,
+                           int64_t last)
+{
+    if (k <= k_mid) {
+        return (int32_t)(first + eyes_round_divide((mid - first) * k, k_mid > 0 ? k_mid : 1));
+    }
+    return (int32_t)(mid + eyes_round_divide((last - mid) * (k - k_mid),
+                                             k_last > k_mid ? k_last - k_mid : 1));
+}
+
+static void complete_rows(eyes_core *core, int64_t mid_yaw, int64_t mid_pitch)
+{
+    eyes_target_rows *rows = &core->target_rows;
+    unsigned w = core->config.width, h = core->config.height;
+    if (!rows->ok || h < 3 || h > EYES_MAX_HEIGHT) {
+        rows->ok = 0;
+        return;
+    }
+    int64_t k_mid = (int64_t)w * h / 2, k_last = (int64_t)(h - 1) * w;
+    int64_t yaw_first = rows->yaw_cdeg[0], yaw_last = rows->yaw_cdeg[h - 1];
+    int64_t pitch_first = rows->pitch_cdeg[0], pitch_last = rows->pitch_cdeg[h - 1];
+    for (unsigned r = 1; r + 1 < h; r++) {
+        int64_t k = (int64_t)r * w;
+        rows->yaw_cdeg[r] = row_between(k, k_mid, k_last, yaw_first, mid_yaw, yaw_last);
+        rows->pitch_cdeg[r] = row_between(k, k_mid, k_last, pitch_first, mid_pitch, pitch_last);
+    }
+}
+
+static void target_view(eyes_core *core, eyes_target_frame *view)
 {
     memset(view, 0, sizeof(*view));
     view->t_us = (int64_t)(core->mid_ns / NS_PER_US);
     view->yaw_cdeg = eyes_round_half_away(core->mid_attitude.yaw_deg * 100);
     view->pitch_cdeg = eyes_round_half_away(core->mid_attitude.pitch_deg * 100);
+    complete_rows(core, view->yaw_cdeg, view->pitch_cdeg);
     view->rows = &core->target_rows;
     view->fov_cdeg = PARAM(core, LENS_FOV_CDEG);
     view->width = core->config.width;
@@ -190,6 +221,8 @@ void eyes_target_sample_row(eyes_core *core, unsigned row, uint64_t t_ns)
     eyes_target_rows *rows = &core->target_rows;
     if (row == 0) {
         rows->ok = 1;
+    } else if (row + 1 != core->config.height) {
+        return; /* the rows between are interpolated through the middle pixel's attitude */
     }
     if (row >= EYES_MAX_HEIGHT
         || eyes_port_read_attitude(core->port, t_ns, EYES_ATT_ANGLES, &a) < 0) {

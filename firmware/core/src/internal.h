@@ -54,7 +54,8 @@ void eyes_track(eyes_core *core, int32_t fused_dx_q, int32_t fused_dy_q, int32_t
 /* TRACK_TARGET 1: the predictive law fed by this frame's moving region against the last frame. */
 void eyes_track_region(eyes_core *core, const eyes_measurement *frame,
                        const eyes_tracking_gains *gains);
-/* The readout reached the first pixel of `row` at t_ns: the attitude then, for the region. */
+/* The readout reached the first pixel of `row` at t_ns: the attitude then, for the region (read
+ * for the first and the last row; the rows between are interpolated through the middle's). */
 void eyes_target_sample_row(eyes_core *core, unsigned row, uint64_t t_ns);
 /* The frame just read becomes the one the next is compared with (every frame). */
 void eyes_target_keep(eyes_core *core);
