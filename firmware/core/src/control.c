@@ -198,11 +198,14 @@ void eyes_track_region(eyes_core *core, const eyes_measurement *frame,
                                                            &view.gate_yaw_cdeg);
         eyes_target_find(&core->target, pixels, &view, &fix);
     }
+    core->target_found = fix.valid;
     eyes_predictive_observe(&core->predictive, &fix, frame, gains);
 }
 
 void eyes_target_keep(eyes_core *core)
 {
+    int found = core->target_found;
+    core->target_found = 0;
     if (!(core->mid_status >= 0 && core->mid_sampled)) {
         eyes_target_reset(&core->target); /* no attitude: nothing to derotate with */
         return;
@@ -212,7 +215,7 @@ void eyes_target_keep(eyes_core *core)
     target_view(core, &view);
     frame_pixels(core, pixels);
     eyes_target_remember(&core->target, pixels, (unsigned)core->config.width * core->config.height,
-                         &view);
+                         &view, found);
 }
 
 void eyes_target_sample_row(eyes_core *core, unsigned row, uint64_t t_ns)

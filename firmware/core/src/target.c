@@ -86,9 +86,9 @@ static void region_of(const uint8_t *previous, const uint8_t *current, unsigned 
             if (gated && abs32((int32_t)((int64_t)c * Q - gate_col_q)) > EYES_TARGET_GATE_PX * Q) {
                 continue;
             }
-            if (current[k] >= EYES_TARGET_FULL_SCALE
-                || warped[k] > (EYES_TARGET_FULL_SCALE - 1) * Q) {
-                continue; /* saturated: how much brighter it got is not known */
+            if (current[k] >= EYES_TARGET_FULL_SCALE || current[k] == 0
+                || warped[k] > (EYES_TARGET_FULL_SCALE - 1) * Q || warped[k] < Q) {
+                continue; /* clipped (saturated or black): how much it changed is not known */
             }
             int32_t predicted = (warped[k] * gain + GAIN_ONE / 2) / GAIN_ONE;
             int32_t difference = abs32((int32_t)current[k] * Q - predicted);
@@ -116,39 +116,50 @@ void eyes_target_reset(eyes_target_memory *memory)
 
 int64_t eyes_target_fix_time(const eyes_target_memory *memory, int64_t t_us)
 {
-    return memory->has_previous ? memory->t_us + eyes_round_divide(t_us - memory->t_us, 2)
-                                : t_us;
+    const eyes_target_shot *previous = &memory->previous;
+    return previous->valid ? previous->t_us + eyes_round_divide(t_us - previous->t_us, 2) : t_us;
 }
 
-void eyes_target_find(const eyes_target_memory *memory,
-                      const uint8_t *const pixels[EYES_SENSORS], const eyes_target_frame *frame,
-                      eyes_target_fix *fix)
+/* Each row's ego-motion from `shot` to `frame` (1/256 px); 0 when they share too little, or
+ * when any row moved more than `most_q`. */
+static int ego_shifts(const eyes_target_shot *shot, const eyes_target_frame *frame,
+                      int64_t most_q, int32_t *shift_x_q, int32_t *shift_y_q)
 {
-    memset(fix, 0, sizeof(*fix));
-    if (!memory->has_previous) {
-        return;
-    }
     int64_t fov = frame->fov_cdeg, w = frame->width, h = frame->height;
-    int32_t shift_x_q[EYES_MAX_HEIGHT], shift_y_q[EYES_MAX_HEIGHT];
-    int rows = frame->rows != NULL && frame->rows->ok && memory->rows.ok;
+    int rows = frame->rows != NULL && frame->rows->ok && shot->rows.ok;
     for (unsigned r = 0; r < frame->height; r++) {
-        int64_t d_yaw = rows ? (int64_t)frame->rows->yaw_cdeg[r] - memory->rows.yaw_cdeg[r]
-                             : frame->yaw_cdeg - memory->yaw_cdeg;
-        int64_t d_pitch = rows ? (int64_t)frame->rows->pitch_cdeg[r] - memory->rows.pitch_cdeg[r]
-                               : frame->pitch_cdeg - memory->pitch_cdeg;
+        int64_t d_yaw = rows ? (int64_t)frame->rows->yaw_cdeg[r] - shot->rows.yaw_cdeg[r]
+                             : frame->yaw_cdeg - shot->yaw_cdeg;
+        int64_t d_pitch = rows ? (int64_t)frame->rows->pitch_cdeg[r] - shot->rows.pitch_cdeg[r]
+                               : frame->pitch_cdeg - shot->pitch_cdeg;
         /* turning right moves the background left, turning up moves it down */
         int64_t sx = -eyes_cdeg_to_flow_q(d_yaw, fov, w);
         int64_t sy = eyes_cdeg_to_flow_q(d_pitch, fov, w);
-        if (sx >= (w - 3) * Q || -sx >= (w - 3) * Q || sy >= (h - 3) * Q || -sy >= (h - 3) * Q) {
-            return; /* the two frames share too little */
+        if (sx >= (w - 3) * Q || -sx >= (w - 3) * Q || sy >= (h - 3) * Q || -sy >= (h - 3) * Q
+            || sx > most_q || -sx > most_q || sy > most_q || -sy > most_q) {
+            return 0;
         }
         shift_x_q[r] = (int32_t)sx;
         shift_y_q[r] = (int32_t)sy;
     }
+    return 1;
+}
+
+/* The moving region between `shot` and this frame. */
+static void find_against(const eyes_target_shot *shot, const uint8_t *const pixels[EYES_SENSORS],
+                         const eyes_target_frame *frame, int64_t most_q, int64_t least_q8,
+                         eyes_target_fix *fix)
+{
+    int64_t fov = frame->fov_cdeg, w = frame->width, h = frame->height;
+    int32_t shift_x_q[EYES_MAX_HEIGHT], shift_y_q[EYES_MAX_HEIGHT];
+    memset(fix, 0, sizeof(*fix));
+    if (!shot->valid || !ego_shifts(shot, frame, most_q, shift_x_q, shift_y_q)) {
+        return;
+    }
     int64_t centre_x_q = (w - 1) * Q / 2, centre_y_q = (h - 1) * Q / 2;
     int64_t total = 0, yaw_sum = 0, pitch_sum = 0;
     for (unsigned side = 0; side < EYES_SENSORS; side++) {
-        if (pixels[side] == NULL || !memory->previous_ok[side]) {
+        if (pixels[side] == NULL || !shot->pixels_ok[side]) {
             continue;
         }
         int64_t toe = side == 0 ? -EYES_TARGET_TOE_CDEG : EYES_TARGET_TOE_CDEG;
@@ -156,7 +167,7 @@ void eyes_target_find(const eyes_target_memory *memory,
                              + eyes_cdeg_to_flow_q(frame->gate_yaw_cdeg - frame->yaw_cdeg - toe,
                                                    fov, w);
         region_sums s;
-        region_of(memory->previous[side], pixels[side], frame->width, frame->height, shift_x_q,
+        region_of(shot->pixels[side], pixels[side], frame->width, frame->height, shift_x_q,
                   shift_y_q, frame->gated, gate_col_q, &s);
         if (s.weight <= 0) {
             continue;
@@ -168,33 +179,56 @@ void eyes_target_find(const eyes_target_memory *memory,
         pitch_sum -= s.weight * eyes_flow_q_to_cdeg(row_q, fov, w);
         total += s.weight;
     }
-    if (total < EYES_TARGET_MIN_WEIGHT_Q8) {
+    if (total < least_q8) {
         return;
     }
     fix->valid = 1;
-    fix->t_us = eyes_target_fix_time(memory, frame->t_us);
+    fix->t_us = shot->t_us + eyes_round_divide(frame->t_us - shot->t_us, 2);
     fix->yaw_cdeg = frame->yaw_cdeg + eyes_round_divide(yaw_sum, total);
     fix->pitch_cdeg = frame->pitch_cdeg + eyes_round_divide(pitch_sum, total);
     fix->weight_q8 = total;
 }
 
-void eyes_target_remember(eyes_target_memory *memory,
-                          const uint8_t *const pixels[EYES_SENSORS], unsigned count,
-                          const eyes_target_frame *frame)
+void eyes_target_find(const eyes_target_memory *memory,
+                      const uint8_t *const pixels[EYES_SENSORS], const eyes_target_frame *frame,
+                      eyes_target_fix *fix)
+{
+    find_against(&memory->previous, pixels, frame, INT64_MAX, EYES_TARGET_MIN_WEIGHT_Q8, fix);
+    if (!fix->valid && memory->anchor.valid && memory->anchor.t_us != memory->previous.t_us) {
+        find_against(&memory->anchor, pixels, frame, EYES_TARGET_ANCHOR_SHIFT_Q,
+                     EYES_TARGET_ANCHOR_WEIGHT_Q8, fix);
+    }
+}
+
+static void keep(eyes_target_shot *shot, const uint8_t *const pixels[EYES_SENSORS],
+                 unsigned count, const eyes_target_frame *frame)
 {
     for (unsigned side = 0; side < EYES_SENSORS; side++) {
-        memory->previous_ok[side] = pixels[side] != NULL;
+        shot->pixels_ok[side] = pixels[side] != NULL;
         if (pixels[side] != NULL) {
-            memcpy(memory->previous[side], pixels[side], count);
+            memcpy(shot->pixels[side], pixels[side], count);
         }
     }
-    memory->t_us = frame->t_us;
-    memory->yaw_cdeg = frame->yaw_cdeg;
-    memory->pitch_cdeg = frame->pitch_cdeg;
+    shot->t_us = frame->t_us;
+    shot->yaw_cdeg = frame->yaw_cdeg;
+    shot->pitch_cdeg = frame->pitch_cdeg;
     if (frame->rows != NULL) {
-        memory->rows = *frame->rows;
+        shot->rows = *frame->rows;
     } else {
-        memory->rows.ok = 0;
+        shot->rows.ok = 0;
     }
-    memory->has_previous = 1;
+    shot->valid = 1;
+}
+
+void eyes_target_remember(eyes_target_memory *memory,
+                          const uint8_t *const pixels[EYES_SENSORS], unsigned count,
+                          const eyes_target_frame *frame, int found)
+{
+    int32_t shift_x_q[EYES_MAX_HEIGHT], shift_y_q[EYES_MAX_HEIGHT];
+    keep(&memory->previous, pixels, count, frame);
+    eyes_target_shot *anchor = &memory->anchor;
+    if (found || !anchor->valid || frame->t_us - anchor->t_us > EYES_TARGET_ANCHOR_US
+        || !ego_shifts(anchor, frame, EYES_TARGET_ANCHOR_SHIFT_Q, shift_x_q, shift_y_q)) {
+        keep(anchor, pixels, count, frame);
+    }
 }

@@ -141,7 +141,7 @@ static void count_target(double per_tick, const uint8_t *previous, const uint8_t
     frame.width = frame.height = 18;
     frame.t_us = 0;
     eyes_target_reset(&memory);
-    eyes_target_remember(&memory, pixels, 324, &frame);
+    eyes_target_remember(&memory, pixels, 324, &frame, 0);
     pixels[0] = pixels[1] = current;
     for (unsigned r = 0; r < 18; r++) {
         rows.yaw_cdeg[r] = (int32_t)(480 + 2 * r);

@@ -110,6 +110,7 @@ typedef struct eyes_core {
     eyes_predictive predictive;
     eyes_target_memory target; /* the last frame, for the moving region (TRACK_TARGET 1) */
     eyes_target_rows target_rows; /* the frame being read: each row's attitude */
+    uint8_t target_found;         /* ... and whether it gave a fix */
     uint8_t track_rc_scheduled; /* it sets the set-points on every RC frame */
     uint64_t next_track_rc_ns;
     uint8_t reported_valid; /* the (pitch, yaw) set-points the last FLOW report gave */
