@@ -159,6 +159,23 @@ static void count_target(double per_tick, const uint8_t *previous, const uint8_t
     }
     printf("instructions: moving region %.0f per frame (mean of %u, both sensors; fix %s)\n",
            per_tick * ticks / calls, calls, fix.valid ? "found" : "none");
+    /* The worst case: nothing moved, so the anchor (a frame older than the previous) is
+     * searched too. */
+    pixels[0] = pixels[1] = previous;
+    frame.gated = 0;
+    eyes_target_reset(&memory);
+    eyes_target_remember(&memory, pixels, 324, &frame, 0); /* the anchor */
+    frame.t_us += 211300;
+    eyes_target_remember(&memory, pixels, 324, &frame, 0); /* the previous frame */
+    frame.t_us += 211300;
+    ticks = 0;
+    for (unsigned i = 0; i < calls; i++) {
+        uint32_t start = SYST_CVR;
+        eyes_target_find(&memory, pixels, &frame, &fix);
+        ticks += systick_elapsed(start);
+    }
+    printf("instructions: moving region %.0f per frame when nothing moved (previous and anchor; "
+           "fix %s)\n", per_tick * ticks / calls, fix.valid ? "found" : "none");
 }
 
 static void count_instructions(void)
