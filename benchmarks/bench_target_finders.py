@@ -125,11 +125,15 @@ class _Rows(ctypes.Structure):
                 ("pitch_cdeg", ctypes.c_int32 * MAX_SIDE)]
 
 
-class _Memory(ctypes.Structure):
-    _fields_ = [("has_previous", ctypes.c_uint8),
-                ("previous", (ctypes.c_uint8 * (MAX_SIDE * MAX_SIDE)) * 2),
-                ("previous_ok", ctypes.c_uint8 * 2), ("t_us", ctypes.c_int64),
+class _Shot(ctypes.Structure):
+    _fields_ = [("valid", ctypes.c_uint8),
+                ("pixels", (ctypes.c_uint8 * (MAX_SIDE * MAX_SIDE)) * 2),
+                ("pixels_ok", ctypes.c_uint8 * 2), ("t_us", ctypes.c_int64),
                 ("yaw_cdeg", ctypes.c_int64), ("pitch_cdeg", ctypes.c_int64), ("rows", _Rows)]
+
+
+class _Memory(ctypes.Structure):
+    _fields_ = [("previous", _Shot), ("anchor", _Shot)]
 
 
 class _View(ctypes.Structure):
@@ -146,7 +150,8 @@ class _Fix(ctypes.Structure):
 
 
 class DeviceRegion:
-    """The C core's finder, ungated (the law's gate is left out: every finder sees it all)."""
+    """The C core's finder, ungated and without its anchor (the law's gate and the older frame
+    are left out: every finder sees the same two frames)."""
 
     name = "region"
 
@@ -169,7 +174,10 @@ class DeviceRegion:
     def __call__(self, previous: Frame, frame: Frame) -> float | None:
         view, _rows, (pixels, _keep) = self._view(previous)
         self.memory = _Memory()
-        self.lib.eyes_target_remember(ctypes.byref(self.memory), pixels, 324, ctypes.byref(view))
+        # found=1: the anchor is this frame too, so only the previous frame is searched (the
+        # others see two frames as well)
+        self.lib.eyes_target_remember(ctypes.byref(self.memory), pixels, 324, ctypes.byref(view),
+                                      1)
         view, _rows, (pixels, _keep) = self._view(frame)
         fix = _Fix()
         self.lib.eyes_target_find(ctypes.byref(self.memory), pixels, ctypes.byref(view),
