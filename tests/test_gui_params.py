@@ -134,7 +134,8 @@ def test_read_write_store_defaults_and_load_from_flash(qtbot, window):
     panel, emulator = window.params, _emulator(window)
     emulator.firmware.set_param(SPEED, 33)  # changed behind the panel's back
     _click(qtbot, window, panel.read_button)
-    assert panel.status_label.text() == "Read 23 parameters and the PID gains of 3 axes back."
+    assert panel.status_label.text() == (
+        f"Read {len(PARAMS)} parameters and the PID gains of 3 axes back.")
     assert panel.rows[SPEED].editor.value() == 33
 
     _type_into(qtbot, panel.rows[SPEED].editor, "55")
@@ -170,7 +171,8 @@ def test_read_write_store_defaults_and_load_from_flash(qtbot, window):
     assert emulator.param(SPEED) == 40
     assert panel.rows[SPEED].editor.value() == 40
     assert panel.rows[ParamId.MOTOR_ROLL_ON].editor.isChecked()
-    assert panel.status_label.text().startswith("Restored the defaults, read 23 parameters")
+    assert panel.status_label.text().startswith(
+        f"Restored the defaults, read {len(PARAMS)} parameters")
 
     _click(qtbot, window, panel.load_flash_button)
     assert emulator.param(SPEED) == 55
@@ -230,7 +232,7 @@ def test_a_profile_is_saved_and_loaded_back(qtbot, window, tmp_path, monkeypatch
     assert len(saved["params"]) == len(PARAMS)
     assert saved["pids"]["yaw"] == dict(zip(("kp_centi", "ki", "kd_tenthousandths"),
                                             emulator.pid(Axis.YAW), strict=True))
-    assert "Saved 23 parameters and 3 PID axes" in panel.status_label.text()
+    assert f"Saved {len(PARAMS)} parameters and 3 PID axes" in panel.status_label.text()
 
     _click(qtbot, window, panel.defaults_button)
     assert emulator.param(SPEED) == 40
