@@ -9,7 +9,7 @@ import pytest
 from eyes_of_gui.flow import estimate_flow_fixed
 from eyes_of_gui.flow.fixed import estimate_flow_fixed_shifted
 from eyes_of_gui.flow.synthetic import make_pairs
-from eyes_of_gui.sim.cfirmware.pure import FrameMeasurement, PredictiveLaw, TrackingGains
+from eyes_of_gui.sim.cfirmware.pure import FrameMeasurement, PredictiveLaw, TargetFix, TrackingGains
 
 pytestmark = pytest.mark.usefixtures("c_core")
 
@@ -115,3 +115,55 @@ def test_the_shifted_paper_method_is_the_paper_method_at_zero_and_accurate_beyon
             shifted.append(np.hypot(moved.dx_q / 256 - sx, moved.dy_q / 256 - sy))
     assert len(shifted) > 20
     assert np.sqrt(np.mean(np.square(shifted))) < 0.15 < np.sqrt(np.mean(np.square(plain)))
+
+
+# ---------------------------------------------------------------- the moving region's filter
+
+
+def _fix(t_us: int, yaw: int) -> TargetFix:
+    return TargetFix(1, t_us, yaw, 0, 20 * 256)
+
+
+def _observed(law: PredictiveLaw, fixes: list[tuple[int, int]], gains: TrackingGains) -> None:
+    for t_mid, yaw in fixes:
+        law.observe(_fix(t_mid, yaw), _frame(t_mid + FRAME_US // 2), gains)
+
+
+def test_the_region_filters_worked_example_of_docs_tracking_md():
+    gains, law = _gains(), PredictiveLaw()
+    _observed(law, [(0, 1000)], gains)
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s, law.yaw.accel_cdeg_s2) == (1000, 0, 0)
+    _observed(law, [(FRAME_US, 5226)], gains)
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s, law.yaw.accel_cdeg_s2) == (
+        4803, 12000, 28396)
+    _observed(law, [(2 * FRAME_US, 9452)], gains)
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s, law.yaw.accel_cdeg_s2) == (
+        9304, 22200, 38334)
+
+
+def test_a_frame_without_a_fix_holds_the_region_law_at_once():
+    gains, law = _gains(), PredictiveLaw()
+    _observed(law, [(0, 1000), (FRAME_US, 5226)], gains)
+    t = FRAME_US + FRAME_US // 2 + FRAME_US
+    law.observe(TargetFix(0, 0, 0, 0, 0), _frame(t), gains)
+    assert (law.yaw.rate_cdeg_s, law.yaw.accel_cdeg_s2) == (0, 0)
+    assert _yaw_at(law, t + 500_000, gains) == law.yaw.bearing_cdeg
+
+
+def test_the_region_law_does_not_wind_up_past_a_stop():
+    gains, law = _gains(yaw_limit_cdeg=2000), PredictiveLaw()
+    _observed(law, [(k * FRAME_US, yaw) for k, yaw in enumerate((1000, 1800, 2600, 3400))],
+              gains)
+    # The target is 14 deg out; the bearing waits at the 20 deg stop with nothing outward.
+    assert (law.yaw.bearing_cdeg, law.yaw.rate_cdeg_s, law.yaw.accel_cdeg_s2) == (2000, 0, 0)
+    assert _yaw_at(law, 4 * FRAME_US, gains) == 2000
+    # Back inside: followed from the stop, not from where the target went.
+    _observed(law, [(4 * FRAME_US, 1500)], gains)
+    assert law.yaw.bearing_cdeg < 2000 and law.yaw.rate_cdeg_s < 0
+
+
+def test_the_flow_laws_bearing_is_bounded_by_the_stop_too():
+    gains, law = _gains(yaw_limit_cdeg=2000), PredictiveLaw()
+    for k in range(6):
+        law.measure(_frame(105_650 + k * FRAME_US, yaw=1000 + 800 * k), gains)
+    assert law.yaw.bearing_cdeg == 2000 and law.yaw.rate_cdeg_s <= 0

@@ -100,6 +100,9 @@ static void filter_bound(eyes_axis_filter *f, int64_t limit_cdeg)
         if (f->pending_cdeg_s * outward > 0) {
             f->pending_cdeg_s = 0;
         }
+        if (f->accel_cdeg_s2 * outward > 0) {
+            f->accel_cdeg_s2 = 0;
+        }
         f->residual_cdeg = 0;
     }
 }
