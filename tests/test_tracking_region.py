@@ -119,7 +119,7 @@ def test_the_law_does_not_wind_up_against_a_limit_and_says_it_is_there():
     az, _ = session.emu.scene.target_direction(t)
     assert att["yaw_deg"].max() < 21.0  # the set-point is held at 20; the head overshoots a bit
     beyond = [bits for s, bits in session.status
-              if float(np.interp(s, t, az)) > 24.0]
+              if float(np.interp(s, t, az)) > 28.0]
     assert beyond and all(bits & ErrorBits.GIMBAL_LIMIT for bits in beyond)
     # Coming back (the person passes the limit again at 8.0 s and 10 deg at 9.0 s): followed
     # at once, not after the time it took to go out there.

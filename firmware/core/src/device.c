@@ -164,7 +164,11 @@ static eyes_tracking_gains tracking_gains(const eyes_core *core)
     eyes_tracking_gains g;
     g.alpha_permille = PARAM(core, TRACK_ALPHA_PERMILLE);
     g.beta_permille = PARAM(core, TRACK_BETA_PERMILLE);
-    g.lead_us = (int64_t)PARAM(core, TRACK_LEAD_MS) * 1000;
+    /* the region's filter extrapolates an acceleration too: it wants less lead */
+    g.lead_us = (int64_t)(PARAM(core, TRACK_TARGET) == EYES_TARGET_REGION
+                              ? PARAM(core, TRACK_REGION_LEAD_MS)
+                              : PARAM(core, TRACK_LEAD_MS))
+                * 1000;
     g.renew_permille = PARAM(core, TRACK_RENEW_PERMILLE);
     g.roll_permille = PARAM(core, TRACK_ROLL_PERMILLE);
     g.fov_cdeg = PARAM(core, LENS_FOV_CDEG);

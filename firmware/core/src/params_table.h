@@ -51,7 +51,9 @@
 #define EYES_PX_LENS_FOV_CDEG 22 /* its index in the table */
 #define EYES_P_TRACK_TARGET 24
 #define EYES_PX_TRACK_TARGET 23 /* its index in the table */
-#define EYES_PARAM_COUNT 24
+#define EYES_P_TRACK_REGION_LEAD_MS 25
+#define EYES_PX_TRACK_REGION_LEAD_MS 24 /* its index in the table */
+#define EYES_PARAM_COUNT 25
 
 #define EYES_PARAMS_TABLE \
     {1, 0, 1, 4, 1, "FLOW_DREF", "px", "reference shift dx_ref = dy_ref of the interpolation"}, \
@@ -77,6 +79,7 @@
     {21, 0, 0, 1000, 100, "TRACK_ROLL_PERMILLE", "1/1000", "predictive: share of the measured rotation corrected (roll)"}, \
     {22, 0, 0, 1000, 100, "TRACK_SLEW_DPS", "deg/s", "predictive: gimbal setpoint speed limit while tracking (0: none)"}, \
     {23, 0, 1000, 18000, 10000, "LENS_FOV_CDEG", "0.01 deg", "lens field of view across the width (equidistant lens)"}, \
-    {24, 2, 0, 1, 1, "TRACK_TARGET", "enum", "predictive: 0 the window's flow; 1 the moving region"}
+    {24, 2, 0, 1, 1, "TRACK_TARGET", "enum", "predictive: 0 the window's flow; 1 the moving region"}, \
+    {25, 0, 0, 1000, 25, "TRACK_REGION_LEAD_MS", "ms", "predictive, moving region: set-point lead (gimbal lag)"}
 
 #endif

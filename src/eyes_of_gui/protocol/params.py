@@ -40,6 +40,7 @@ class ParamId(enum.IntEnum):
     TRACK_SLEW_DPS = 22
     LENS_FOV_CDEG = 23
     TRACK_TARGET = 24
+    TRACK_REGION_LEAD_MS = 25
 
 
 @dataclass(frozen=True, slots=True)
@@ -118,6 +119,8 @@ PARAMS: dict[int, Param] = {
         Param(ParamId.TRACK_TARGET, "TRACK_TARGET", "enum", 0, 1, 1,
               "predictive: 0 the window's flow; 1 the moving region",
               ParamKind.ENUM),
+        Param(ParamId.TRACK_REGION_LEAD_MS, "TRACK_REGION_LEAD_MS", "ms", 0, 1000, 25,
+              "predictive, moving region: set-point lead (gimbal lag)"),
     )
 }
 PARAMS_BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS.values()}
