@@ -243,7 +243,7 @@ _MEMBER_DOCS: dict[tuple[str, str], str] = {
     ("ErrorBits", "SENSOR_LEFT"): "left sensor does not answer or reports invalid pixels",
     ("ErrorBits", "SENSOR_RIGHT"): "right sensor does not answer or reports invalid pixels",
     ("ErrorBits", "IMU"): "no IMU data",
-    ("ErrorBits", "GIMBAL_LIMIT"): "a setpoint is clamped at its limit",
+    ("ErrorBits", "GIMBAL_LIMIT"): "an axis is at its limit (last set-point clamped or on it)",
     ("ErrorBits", "OVERRUN"): "processing took longer than a frame period",
     ("FlowValid", "LEFT_VALID"): "left dx, dy are meaningful (denominator not near zero)",
     ("FlowValid", "RIGHT_VALID"): "right dx, dy are meaningful",
