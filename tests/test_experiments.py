@@ -73,15 +73,19 @@ def test_the_predictive_law_tracks_faster_targets_and_the_walker_than_the_papers
     pixel_deg = 100.0 / 18
     assert result.figure("wall walk RMS error, predictive law, paper flow").value < pixel_deg
     assert result.figure("wall walk RMS error, paper law, paper flow").value > pixel_deg
-    assert result.figure("tracked 4 deg step overshoot, predictive law").value < 10.0
-    assert result.figure("tracked 4 deg step settling, predictive law").value < 1000.0
+    assert result.figure("tracked 4 deg step overshoot, predictive law, paper flow").value < 10.0
+    assert result.figure("tracked 4 deg step settling, predictive law, paper flow").value < 1000.0
+    # The default profile: the predictive law on the moving region.
+    region = result.figure("fastest tracked, predictive law, moving region").value
+    assert region >= 60.0
+    assert result.figure("wall walk RMS error, predictive law, moving region").value < pixel_deg
     paper_best = max(paper, result.figure("fastest tracked, paper law, refined flow").value)
     assert result.summary_table().splitlines()[-1] == (
-        f"fastest tracked: {paper_best:g} deg/s (paper), {max(predictive, refined):g} deg/s "
-        "(predictive)")
+        f"fastest tracked: {paper_best:g} deg/s (paper), {max(predictive, refined, region):g} "
+        "deg/s (predictive)")
     runs = result.runs.columns
     assert set(runs["control"]) == {"paper", "predictive"}
-    assert set(runs["method"]) == {"paper", "refined"}
+    assert set(runs["method"]) == {"paper", "refined", "region"}
 
 
 def test_results_write_csv_and_summaries(tmp_path):
@@ -102,7 +106,7 @@ def test_every_experiment_is_drawn_as_a_png(tmp_path):
         path = experiment_plots.save_png(_result(name), tmp_path / f"{name}.png")
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert path.stat().st_size > 10_000
-        rows = {"step": 1, "track": 3}.get(name, 2)
+        rows = {"step": 1, "track": 4}.get(name, 2)
         with Image.open(path) as image:
             assert image.size == (1200, 480 * rows)
 
@@ -117,7 +121,8 @@ def test_track_writes_one_row_per_run_with_the_issues_columns(tmp_path):
                             "rms_error_deg", "tracked"}
     assert {r["tracked"] for r in rows} == {"true", "false"}
     wall = [r for r in rows if r["scene"] == "wall"]
-    assert len(wall) == 4 and float(wall[0]["speed_deg_s"]) == pytest.approx(53.5, abs=0.1)
+    assert len(wall) == len(experiments.PROFILES)
+    assert float(wall[0]["speed_deg_s"]) == pytest.approx(53.5, abs=0.1)
 
 
 def test_experiment_command_writes_files_and_prints_the_comparison(tmp_path):

@@ -266,6 +266,8 @@ PROFILES = (("paper", "paper"), ("paper", "refined"), ("predictive", "paper"),
             ("predictive", "refined"), ("predictive", "region"))
 """(law, measurement) pairs the track experiment compares; the last is the default profile."""
 DEFAULT_PROFILE = PROFILES[-1]
+METHOD_WORDS = {"paper": "paper flow", "refined": "refined flow", "region": "moving region"}
+"""How the summary names each way of measuring the target."""
 LATENCY_PHASES = 16
 """Events spread evenly over one frame period (an event does not wait for the frame clock)."""
 LATENCY_STEP_DEG = 4.0
@@ -542,7 +544,7 @@ def run_track(seed: int = 1, speeds_dps: Sequence[float] | None = None,
     sweep: dict[str, list[float]] = {"speed_dps": [float(v) for v in speeds_dps]}
     fastest_of: dict[str, float] = {}
     for control, method in PROFILES:
-        combo = f"{control} law, {method}"
+        combo = f"{control} law, {METHOD_WORDS[method]}"
         worst_errors = []
         fastest = 0.0
         for speed in speeds_dps:
@@ -577,12 +579,12 @@ def run_track(seed: int = 1, speeds_dps: Sequence[float] | None = None,
                             distance_m=walk.distance_m, walk_mps=walk.walk_mps)
             runs.append(run)
             result.figures.append(_walk_figure(
-                f"{walk.name} walk RMS error, {control} law, {method}", run,
+                f"{walk.name} walk RMS error, {control} law, {METHOD_WORDS[method]}", run,
                 f"{walk.walk_mps:g} m/s at {walk.distance_m:g} m (peak "
                 f"{_walk_speed_dps(walk):.0f} deg/s)"))
     for control, method in (("paper", "paper"), ("predictive", "paper"), DEFAULT_PROFILE):
         step = tracked_step(seed, control, method)
-        combo = f"{control} law, {method}"
+        combo = f"{control} law, {METHOD_WORDS[method]}"
         result.figures.append(Figure(f"tracked 4 deg step overshoot, {combo}", float(
             step["overshoot_pct"]), "%", None, None, "a person stepping aside"))
         result.figures.append(Figure(f"tracked 4 deg step settling, {combo}", float(
