@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from eyes_of_gui.protocol import messages as m
-from eyes_of_gui.sim.device import library
 from eyes_of_gui.sim.config import EmulatorConfig
+from eyes_of_gui.sim.device import library
 from eyes_of_gui.sim.experiments import TRACK_START_S, WALK_EXTENT_DEG, _Session, _set_profile
 from eyes_of_gui.sim.photos import available_photos
 from eyes_of_gui.sim.scene import SceneOptions
