@@ -459,14 +459,17 @@ class ParamInfoLiesAboutRange(Double):
         return [body]
 
 
-EXTRA_PARAMS = 234
+MANY_PARAMS = 257
+"""One more than the tester once capped the walk at."""
+EXTRA_PARAMS = MANY_PARAMS - len(m.PARAMS)
 EXTRA_FIRST_ID = 1000
 EXTRA_DEFAULT = 5
 
 
 class ManyParameters(Double):
-    """A correct device with 23 + 234 = 257 parameters: the tap answers for the extra ones
-    (ids 1000.., INT 0..10, default 5) and gives every PARAM_INFO the count 257."""
+    """A correct device with 257 parameters (the emulator's and enough extra ones): the tap
+    answers for the extra ones (ids 1000.., INT 0..10, default 5) and gives every PARAM_INFO
+    the count 257."""
 
     def __init__(self) -> None:
         self.base: int | None = None

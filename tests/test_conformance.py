@@ -165,7 +165,8 @@ def test_device_texts_cannot_drive_the_terminal(capsys):
 def test_the_restore_line_says_what_was_refused():
     report = _run(double=RefusesEverySetParam)
     note = report.notes[-1]
-    assert note.startswith("restored: 0 of 23 parameters") and "refused: parameters [" in note
+    assert note.startswith(f"restored: 0 of {len(m.PARAMS)} parameters")
+    assert "refused: parameters [" in note
 
 
 _INTERRUPTED_RUN = """
