@@ -86,6 +86,7 @@ def display(qtbot, clock):
 
 def test_frame_and_its_flow_are_shown_in_one_refresh(display, qtbot, clock):
     store = display.store
+    display.left.set_arrow_gain(2.0)  # both arrows within the frame, neither cut at its edge
     store.put(Status(1, 1, int(StatusFlags.FLOW_ON | StatusFlags.RUNNING), 0, 5, 0, 0, 211_300))
     store.put(stereo_frame(1))
     store.put(_flow(1))

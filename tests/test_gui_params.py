@@ -14,6 +14,7 @@ from PySide6.QtWidgets import QScrollArea
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
 from eyes_of_gui.app.startup import StartTarget
+from eyes_of_gui.app.theme import STATE_COLOURS
 from eyes_of_gui.app.views import param_panel
 from eyes_of_gui.app.views.param_jobs import ParamJobs
 from eyes_of_gui.app.views.param_profile import FORMAT, VERSION
@@ -86,6 +87,19 @@ def _click(qtbot, window, button) -> None:
     qtbot.waitUntil(lambda: not window.params.busy, timeout=WAIT_MS)
 
 
+def _answer_defaults(qtbot, window, answer: str) -> None:
+    """Click Restore defaults and answer its question with the button reading ``answer``."""
+    panel = window.params
+    qtbot.mouseClick(panel.defaults_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: panel.defaults_question is not None
+                    and panel.defaults_question.isVisible(), timeout=WAIT_MS)
+    box = panel.defaults_question
+    (button,) = [b for b in box.buttons() if b.text().replace("&", "") == answer]
+    qtbot.mouseClick(button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: panel.defaults_question is None and not panel.busy,
+                    timeout=WAIT_MS)
+
+
 def _scroll_to(widget) -> None:
     """Scroll the list (if it is in one) until ``widget`` shows, as a person would."""
     parent = widget.parentWidget()
@@ -152,14 +166,14 @@ def test_read_write_store_defaults_and_load_from_flash(qtbot, window):
     assert panel.rows[SPEED].device_label.text() == "55 deg/s"
     assert panel.rows[SPEED].status_label.text() == "written"
     assert not any(row.changed for row in panel.rows.values())
-    assert panel.status_label.text() == "Wrote 3 value(s)."
-    assert window.statusBar().currentMessage() == "Wrote 3 value(s)."
+    assert panel.status_label.text() == "Wrote 3 values."
+    assert window.statusBar().currentMessage() == "Wrote 3 values."
 
     _click(qtbot, window, panel.store_button)
     assert "Stored the parameters and PID gains" in panel.status_label.text()
     assert emulator.firmware.flash.stored.params[SPEED] == 55
 
-    _click(qtbot, window, panel.defaults_button)
+    _answer_defaults(qtbot, window, "Restore defaults")
     assert emulator.param(SPEED) == 40
     assert panel.rows[SPEED].editor.value() == 40
     assert panel.rows[ParamId.MOTOR_ROLL_ON].editor.isChecked()
@@ -170,6 +184,28 @@ def test_read_write_store_defaults_and_load_from_flash(qtbot, window):
     assert panel.rows[SPEED].editor.value() == 55
     assert panel.rows[ParamId.TRACK_CONTROL].editor.currentData() == 0
     assert panel.status_label.text().startswith("Loaded the values stored in the flash")
+
+
+def test_restore_defaults_asks_first_and_can_be_undone(qtbot, window):
+    """Issue 24 item 8: Restore defaults asked nothing and could not be undone."""
+    panel = window.params
+    emulator = _emulator(window)
+    _type_into(qtbot, panel.rows[SPEED].editor, "55")
+    _click(qtbot, window, panel.write_button)
+    assert emulator.param(SPEED) == 55
+    assert not panel.undo_defaults_button.isEnabled()
+
+    _answer_defaults(qtbot, window, "Cancel")
+    assert emulator.param(SPEED) == 55
+    assert "cancelled" in panel.status_label.text()
+
+    _answer_defaults(qtbot, window, "Restore defaults")
+    assert emulator.param(SPEED) == 40
+    assert panel.undo_defaults_button.isEnabled()
+    _click(qtbot, window, panel.undo_defaults_button)
+    assert emulator.param(SPEED) == 55
+    assert panel.rows[SPEED].editor.value() == 55 and not panel.rows[SPEED].changed
+    assert not panel.undo_defaults_button.isEnabled()
 
 
 def test_load_from_a_blank_flash_says_so(qtbot, window):
@@ -225,12 +261,12 @@ def test_a_profile_is_saved_and_loaded_back(qtbot, window, tmp_path, monkeypatch
                                             emulator.pid(Axis.YAW), strict=True))
     assert "Saved 23 parameters and 3 PID axes" in panel.status_label.text()
 
-    _click(qtbot, window, panel.defaults_button)
+    _answer_defaults(qtbot, window, "Restore defaults")
     assert emulator.param(SPEED) == 40
     qtbot.mouseClick(panel.load_profile_button, Qt.MouseButton.LeftButton)
     assert panel.rows[SPEED].editor.value() == 70 and panel.rows[SPEED].changed
     assert emulator.param(SPEED) == 40  # loading shows; Write sends
-    assert "1 value(s) differ from the device - press Write" in panel.status_label.text()
+    assert "1 value differs from the device - press Write" in panel.status_label.text()
     _click(qtbot, window, panel.write_button)
     assert emulator.param(SPEED) == 70
 
@@ -250,7 +286,8 @@ def test_another_devices_profile_is_said_and_only_what_this_device_lists_is_take
     assert panel.load_profile(path)
     text = panel.status_label.text()
     assert "this profile was saved from Bench rig firmware 0.9 (protocol 1.0)" in text
-    assert "Left out 1 this device does not list: WHEEL_SIZE" in text
+    assert "Left out 1 parameter this device does not list: WHEEL_SIZE" in text
+    assert STATE_COLOURS["warn"] in panel.status_label.styleSheet()  # not success green
     assert panel.rows[SPEED].editor.value() == 12
     _click(qtbot, window, panel.write_button)
     assert _emulator(window).param(SPEED) == 12
@@ -288,7 +325,7 @@ def test_a_1_0_device_gets_the_documented_list_and_no_storage(qtbot, settings, t
     _type_into(qtbot, panel.rows[SPEED].editor, "25")
     _click(qtbot, window, panel.write_button)
     assert _emulator(window).param(SPEED) == 25
-    assert panel.status_label.text() == "Wrote 1 value(s)."
+    assert panel.status_label.text() == "Wrote 1 value."
     window.close()
 
 
@@ -425,7 +462,7 @@ def test_a_refused_write_reads_the_value_in_force_back():
     assert view.marks[3] == ("ack", "written")
     assert view.marks[4] == ("nak", "refused: outside the range the device accepts (0..120 deg)")
     summary, ok, _ = view.ends[-1]
-    assert not ok and summary.startswith("Wrote 1 value(s). Set PITCH_LIMIT_DEG = 200 refused")
+    assert not ok and summary.startswith("Wrote 1 value. Set PITCH_LIMIT_DEG = 200 refused")
 
 
 def test_answers_to_a_cancelled_job_change_nothing():

@@ -28,6 +28,7 @@ FLOWING = "emulator://?seed=21&timing=fast&fps=60&mode=flow&scene=walker"
 IDLE = "emulator://?seed=22&timing=fast&fps=60&mode=idle&scene=lab"
 WAIT_MS = 10_000
 SINCE = re.compile(r" — stale since \d\d:\d\d:\d\d$")
+PART_SINCE = re.compile(r" — frame→screen stale since \d\d:\d\d:\d\d$")
 FLOW_FIELDS = FIELD_GROUPS["flow"]
 GROUPED = tuple(name for names in FIELD_GROUPS.values() for name in names)
 
@@ -73,7 +74,9 @@ def test_stop_greys_the_numbers_of_frames_and_flow_and_start_brings_them_back(qt
     stopped = (*FLOW_FIELDS, "leftSqualLabel", "rightSqualLabel", "latencyLabel")
     qtbot.waitUntil(lambda: all(window.readout.is_stale(n) for n in stopped), timeout=WAIT_MS)
     for name in stopped:
-        assert SINCE.search(window.readout.title_of(name)), window.readout.title_of(name)
+        # The device box's mode and counters still update: its title names what is stale.
+        since = PART_SINCE if name == "latencyLabel" else SINCE
+        assert since.search(window.readout.title_of(name)), window.readout.title_of(name)
         assert "Not current: last received at" in window.readout.labels[name].toolTip()
     qtbot.waitUntil(lambda: window.readout.text("deviceFpsLabel") == "— fps (rx    0.0)",
                     timeout=WAIT_MS)

@@ -23,6 +23,7 @@ from eyes_of_gui.app.recording.replay_bar import ReplayBar
 from eyes_of_gui.app.recording.replay_numbers import FrameNumbers
 from eyes_of_gui.app.session.bridge import ConnectionInfo, LinkBridge
 from eyes_of_gui.app.status_sink import StatusSink
+from eyes_of_gui.app.words import counted, duration, local_time
 from eyes_of_gui.recording import RecordingFormatError, RecordingReader, ReplaySource
 from eyes_of_gui.recording.container import ReadReport, RecordingHeader
 from eyes_of_gui.recording.index import ReplayIndex
@@ -38,7 +39,7 @@ def damage_note(report: ReadReport, end_s: float) -> str:
         notes.append(f"this recording was cut off at {end_s:.1f} s: everything before the cut "
                      "plays")
     if report.corrupt_records:
-        notes.append(f"{report.corrupt_records} damaged region(s) skipped "
+        notes.append(f"{counted(report.corrupt_records, 'damaged region')} skipped "
                      f"({report.corrupt_bytes} bytes)")
     return "; ".join(notes)
 
@@ -47,12 +48,13 @@ def describe_recording(source: ReplaySource) -> str:
     """When, from where and from which device it was recorded, and how long it lasts."""
     header = source.header
     handshake = header.handshake or {}
-    parts = [f"recorded {header.start_time or 'at an unknown time'}"]
+    when = local_time(header.start_time) if header.start_time else "at an unknown time"
+    parts = [f"recorded {when}"]
     if header.port:
         parts.append(f"from {header.port}")
     if handshake.get("device_name"):
         parts.append(f"{handshake['device_name']} firmware {handshake.get('firmware_version')}")
-    parts.append(f"{source.duration_s:.1f} s")
+    parts.append(duration(source.duration_s))
     return " · ".join(parts)
 
 

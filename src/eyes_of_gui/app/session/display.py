@@ -126,6 +126,8 @@ class DisplayController(QObject):
         self._min_interval_s = 1.0 / min(rate_hz, DEFAULT_DISPLAY_RATE_HZ)
         self._last_tick_s = 0.0
         self._last_frame_s: float | None = None
+        self._last_frame_wall_s: float | None = None
+        """Wall-clock time the frame on screen was shown, for "stale: last frame at"."""
         self._running = False
         self.timer = QTimer(self)
         self.timer.setObjectName("displayTimer")
@@ -173,6 +175,7 @@ class DisplayController(QObject):
         self._status = None
         self._last_frame = None
         self._last_flow_s = self._last_attitude_s = self._last_frame_s = None
+        self._last_frame_wall_s = None
         self._pending_flow = self._pending_attitude = None
         self._pending_status = self._pending_squal = None
         self._bytes_mark = None
@@ -225,6 +228,7 @@ class DisplayController(QObject):
         if drained.frame is not None:
             self._show_frame(drained)
             self._last_frame_s = now_s
+            self._last_frame_wall_s = time.time()
         if drained.frames_received:
             self._rx_meter.add(now_s, drained.frames_received)
         self.metrics.frames_overwritten += drained.frames_overwritten
@@ -255,7 +259,7 @@ class DisplayController(QObject):
                      and (drained.frame is not None or frames_stopped or frame_numbers_wait)):
             self._readout_due_s = now_s + READOUT_PERIOD_S
             self._write_readout()
-            self.readout.set_stale(self.stale_groups(now_s))
+            self._show_stale(self.stale_groups(now_s))
             self.plots.refresh(now_s, force=force)
         if force or now_s >= self._figures_due_s:
             self._figures_due_s = now_s + FIGURES_PERIOD_S
@@ -348,7 +352,16 @@ class DisplayController(QObject):
         stats = self._link_stats() if self._link_open else None
         if stats is not None:
             self._show_link(stats, now_s)
-        self.readout.set_stale(self.stale_groups(now_s))
+        self._show_stale(self.stale_groups(now_s))
+
+    def _show_stale(self, stale: set[str]) -> None:
+        """Grey the readout's stale groups; dim the frames once frames are stale."""
+        self.readout.set_stale(stale)
+        since = None
+        if "frame" in stale and self._last_frame_wall_s is not None:
+            since = time.strftime("%H:%M:%S", time.localtime(self._last_frame_wall_s))
+        self.left.set_stale(since)
+        self.right.set_stale(since)
 
     def _device_fps(self) -> float | None:
         """The frame rate the device says it runs at, while it runs (None: it doesn't)."""

@@ -28,7 +28,9 @@ from eyes_of_gui.protocol.messages import (
 DEFAULT_TELEMETRY_DEPTH = 8192
 DEVICE_CLOCK_BACK_S = 1.0
 """A device time this far behind the newest one seen is a new clock (the board restarted, or a
-replay went back): the host alignment starts again."""
+replay went back): the host alignment starts again; so does one that falls this far behind
+the host's for ``CLOCK_BEHIND_SAMPLES`` samples in a row (a device that was paused)."""
+CLOCK_BEHIND_SAMPLES = 3
 
 
 @dataclass(frozen=True)
@@ -224,25 +226,42 @@ class DeviceClock:
     follows the slow drift between the two crystals. A device time more than
     ``DEVICE_CLOCK_BACK_S`` behind the newest one is another clock (a restarted board, a replay
     gone back) and starts the alignment again: kept, the old, smaller offsets would put every
-    later frame seconds in the past (latency read 5-16 s after an auto-reconnect).
+    later frame seconds in the past (latency read 5-16 s after an auto-reconnect). So does a
+    device clock that fell more than that behind the host's and stays there (a paused device).
     """
 
     def __init__(self, window: int = 64) -> None:
         self._offsets: deque[float] = deque(maxlen=window)
         self._offset_s: float | None = None
         self._newest_us: int | None = None
+        self._behind = 0
+        """Samples in a row whose offset is more than ``DEVICE_CLOCK_BACK_S`` above the one
+        in force."""
 
     def observe(self, t_device_us: int, t_host_s: float) -> None:
         newest = self._newest_us
         if newest is not None and t_device_us < newest - DEVICE_CLOCK_BACK_S * 1e6:
             self.reset()
             newest = None
+        offset_s = t_host_s - t_device_us * 1e-6
+        if self._offset_s is not None and offset_s > self._offset_s + DEVICE_CLOCK_BACK_S:
+            # The device's clock fell behind the host's (it was paused, or could not keep up:
+            # an emulator after SIGSTOP): after a few such samples, align afresh; kept, the old
+            # offset read the latency 10 s high for 24 s after a 10 s pause. One late message
+            # (a host stall) is no reason.
+            self._behind += 1
+            if self._behind >= CLOCK_BEHIND_SAMPLES:
+                self.reset()
+                newest = None
+        else:
+            self._behind = 0
         self._newest_us = t_device_us if newest is None else max(newest, t_device_us)
-        self._offsets.append(t_host_s - t_device_us * 1e-6)
+        self._offsets.append(offset_s)
         self._offset_s = min(self._offsets)
 
     def reset(self) -> None:
         """Forget the alignment (a new device, a reconnection, a replay that jumped)."""
+        self._behind = 0
         self._offsets.clear()
         self._offset_s = None
         self._newest_us = None

@@ -38,6 +38,7 @@ class VectorArrow(QGraphicsItem):
         self._dot_radius = 0.0
         self._origin = QPointF(0.0, 0.0)
         self._vector = (0.0, 0.0)
+        self._cut = False
         self._bounds = QRectF()
         self.setZValue(10)
 
@@ -54,11 +55,20 @@ class VectorArrow(QGraphicsItem):
     def tip(self) -> QPointF:
         return QPointF(self._origin.x() + self._vector[0], self._origin.y() + self._vector[1])
 
-    def set_vector(self, origin: QPointF, dx: float, dy: float) -> None:
-        """Redraw only when something changed, so an unchanged arrow costs nothing per tick."""
-        if (origin, (dx, dy)) == (self._origin, self._vector):
+    @property
+    def cut(self) -> bool:
+        """Whether the arrow is shorter than its vector (cut at the view's edge): its shaft is
+        drawn dashed."""
+        return self._cut
+
+    def set_vector(self, origin: QPointF, dx: float, dy: float, cut: bool = False) -> None:
+        """Redraw only when something changed, so an unchanged arrow costs nothing per tick.
+        ``cut``: the vector was shortened to stay in sight (the head keeps its direction)."""
+        if (origin, (dx, dy), cut) == (self._origin, self._vector, self._cut):
             return
         self.prepareGeometryChange()
+        self._cut = cut
+        self._pen.setStyle(Qt.PenStyle.DashLine if cut else Qt.PenStyle.SolidLine)
         self._origin = QPointF(origin)
         self._vector = (float(dx), float(dy))
         length = math.hypot(dx, dy)

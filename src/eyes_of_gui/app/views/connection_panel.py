@@ -36,6 +36,9 @@ logger = logging.getLogger(__name__)
 
 EMULATOR_ITEM = "emulator"
 BAUD_RATES = (115_200, 230_400, 460_800, 921_600, 1_000_000, 2_000_000)
+SCENE_TIP = "What the emulated cameras look at"
+TIMING_TIP = "paper: the real sensor's 4.7 frames/s; fast: as fast as possible"
+BAUD_TIP = "Baud rate (the ST-Link virtual COM port and USB CDC ignore it)"
 
 def describe_device(info: HelloReply | None) -> str:
     """Firmware and sensor geometry from the handshake, or why there is none."""
@@ -77,18 +80,15 @@ class ConnectionPanel(QWidget):
         self.refresh_button = QPushButton("Refresh", objectName="refreshPortsButton",
                                           toolTip="List the serial ports again")
         self.baud_combo = QComboBox(
-            objectName="baudCombo", editable=True,
-            toolTip="Baud rate (the ST-Link virtual COM port and USB CDC ignore it)")
+            objectName="baudCombo", editable=True, toolTip=BAUD_TIP)
         self.baud_combo.setValidator(QIntValidator(300, 20_000_000, self))
         self.baud_combo.addItems([str(rate) for rate in BAUD_RATES])
         self.baud_combo.setCurrentText(str(DEFAULT_BAUDRATE))
-        self.scene_combo = QComboBox(objectName="sceneCombo",
-                                     toolTip="What the emulated cameras look at")
+        self.scene_combo = QComboBox(objectName="sceneCombo", toolTip=SCENE_TIP)
         self.scene_combo.addItems(SCENES)
         self.scene_combo.setCurrentText(DEMO_SCENE)
         self.timing_combo = QComboBox(
-            objectName="timingCombo",
-            toolTip="paper: the real sensor's 4.7 frames/s; fast: as fast as possible")
+            objectName="timingCombo", toolTip=TIMING_TIP)
         self.timing_combo.addItems(TIMINGS)
         self.timing_combo.setCurrentText(DEFAULT_TIMING)
         self.auto_reconnect_check = QCheckBox(
@@ -222,10 +222,23 @@ class ConnectionPanel(QWidget):
         self.baud_combo.setCurrentText(str(baudrate))
 
     def _update_emulator_options(self, *_: object) -> None:
+        """Scene and Timing choose the emulator as it starts, the baud rate the port as it
+        opens: each is off (its tooltip says why) where it can't take effect."""
         emulator = self.target() == EMULATOR_ITEM
-        for widget in (self.scene_combo, self.timing_combo, self.scene_label, self.timing_label):
-            widget.setEnabled(emulator)
-        self.baud_combo.setEnabled(not self.url().startswith(("emulator://", "socket://")))
+        why = ""
+        if self._connected and emulator:
+            why = " (chosen when the emulator starts: Disconnect to change it)"
+        elif not emulator:
+            why = " (the built-in emulator's only)"
+        for widget in (self.scene_label, self.timing_label):
+            widget.setEnabled(emulator and not self._connected)
+        for combo, tip in ((self.scene_combo, SCENE_TIP), (self.timing_combo, TIMING_TIP)):
+            combo.setEnabled(emulator and not self._connected)
+            combo.setToolTip(tip + why)
+        baud_matters = not self.url().startswith(("emulator://", "socket://"))
+        self.baud_combo.setEnabled(baud_matters and not self._connected)
+        self.baud_combo.setToolTip(BAUD_TIP + (" (set when the port opens: Disconnect to "
+                                               "change it)" if self._connected else ""))
 
     # -- state ---------------------------------------------------------------------------------
 
@@ -250,6 +263,7 @@ class ConnectionPanel(QWidget):
             self._update_button()
             for widget in (self.port_combo, self.refresh_button):
                 widget.setEnabled(not connected)
+            self._update_emulator_options()
 
     def set_replay(self, name: str | None, path: str = "") -> None:
         """Show that the recording ``name`` is open (or, with None, the live port box again).
@@ -291,6 +305,7 @@ class ConnectionPanel(QWidget):
             self._connected = True
             self.connect_button.setText("Cancel")
             self.port_combo.setEnabled(False)
+            self._update_emulator_options()
 
     def show_device(self, info: HelloReply | None) -> None:
         self.device_label.setText(describe_device(info))

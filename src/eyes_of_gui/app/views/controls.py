@@ -17,12 +17,12 @@ from PySide6.QtWidgets import (
     QGridLayout,
     QGroupBox,
     QLabel,
-    QPushButton,
     QVBoxLayout,
     QWidget,
 )
 
-from eyes_of_gui.app.theme import OUTCOME_LEVELS, STATE_COLOURS, outcome_style
+from eyes_of_gui.app.theme import outcome_style
+from eyes_of_gui.app.views.command_button import CommandButton
 from eyes_of_gui.app.views.command_status import describe_result, result_tooltip
 from eyes_of_gui.protocol.messages import (
     Calibrate,
@@ -40,13 +40,10 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_STEP_DEG = 2.0
 MAX_STEP_DEG = 30.0
+NO_COMMAND = "no command sent"
 
-RESULT_STYLE = "".join(
-    f'QPushButton[result="{outcome}"] {{ border-bottom: 3px solid {STATE_COLOURS[level]}; }}\n'
-    for outcome, level in OUTCOME_LEVELS.items()
-) + "QPushButton#trackingButton:checked { font-weight: bold; }\n"
-"""Buttons carry a ``result`` dynamic property (an outcome, or "pending") underlined in its
-colour."""
+RESULT_STYLE = "QPushButton#trackingButton:checked { font-weight: bold; }\n"
+"""Tracking on reads bold; each button underlines its last outcome itself (``CommandButton``)."""
 
 _DIRECTION_BUTTONS = {
     Direction.N: ("northButton", "N", "Tilt the cameras up (pitch) one step"),
@@ -70,7 +67,7 @@ class ControlPanel(QWidget):
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setObjectName("controlPanel")
-        self.buttons: dict[str, QPushButton] = {}
+        self.buttons: dict[str, CommandButton] = {}
         self._tooltips: dict[str, str] = {}
         """Each button's own tooltip, before the last outcome is added to it."""
         self._can_roll = False
@@ -101,7 +98,7 @@ class ControlPanel(QWidget):
 
         pad_box = QGroupBox("Move")
         pad = QGridLayout(pad_box)
-        self.direction_buttons: dict[Direction, QPushButton] = {}
+        self.direction_buttons: dict[Direction, CommandButton] = {}
         for direction, (name, text, tip) in _DIRECTION_BUTTONS.items():
             button = self._button(name, text, tip)
             button.setFixedWidth(44)
@@ -122,7 +119,7 @@ class ControlPanel(QWidget):
         pad.addWidget(self.step_spin, 1, 1)
 
         self.command_status_label = QLabel(
-            "no command sent", objectName="commandStatusLabel", wordWrap=True,
+            NO_COMMAND, objectName="commandStatusLabel", wordWrap=True,
             toolTip="The device's answer to the last command")
         self.command_status_label.setMinimumHeight(
             2 * self.command_status_label.fontMetrics().lineSpacing()
@@ -147,8 +144,8 @@ class ControlPanel(QWidget):
         self.setStyleSheet(RESULT_STYLE)
         self.set_connected(False)
 
-    def _button(self, name: str, text: str, tooltip: str) -> QPushButton:
-        button = QPushButton(text, objectName=name, toolTip=tooltip)
+    def _button(self, name: str, text: str, tooltip: str) -> CommandButton:
+        button = CommandButton(text, objectName=name, toolTip=tooltip)
         self.buttons[name] = button
         self._tooltips[name] = tooltip
         return button
@@ -173,10 +170,10 @@ class ControlPanel(QWidget):
     def _request(self, command: Command) -> None:
         button = self.button_for(command)
         if button is not None:
-            _set_result_property(button, "pending")
+            button.set_outcome("pending")
         self.command_requested.emit(command)
 
-    def button_for(self, command: Any) -> QPushButton | None:
+    def button_for(self, command: Any) -> CommandButton | None:
         """The button that sends this kind of command, if any."""
         if isinstance(command, Start):
             return self.start_button
@@ -200,10 +197,21 @@ class ControlPanel(QWidget):
         last-command line and in that button's tooltip (``mode``: the device's, if known)."""
         button = self.button_for(result.command)
         if button is not None:
-            _set_result_property(button, result.outcome)
+            button.set_outcome(result.outcome)
             button.setToolTip(result_tooltip(self._tooltips[button.objectName()], result, mode))
         self.command_status_label.setText(describe_result(result, mode))
         self.command_status_label.setStyleSheet(outcome_style(result.outcome))
+
+    def reset(self) -> None:
+        """A new connection: no outcome of the device before is shown, tracking reads off
+        until the new device's STATUS says otherwise."""
+        for name, button in self.buttons.items():
+            button.set_outcome("")
+            button.setToolTip(self._tooltips[name])
+        self.command_status_label.setText(NO_COMMAND)
+        self.command_status_label.setStyleSheet("")
+        self.set_tracking_state(False)
+        self.set_running_state(False)
 
     def set_capabilities(self, capabilities: int) -> None:
         """Show what the connected device can do: roll CW / CCW with ``ROLL_MOVE``."""
@@ -236,9 +244,3 @@ class ControlPanel(QWidget):
         for button in self.buttons.values():
             button.setEnabled(connected)
         self.step_spin.setEnabled(connected)
-
-
-def _set_result_property(button: QPushButton, outcome: str) -> None:
-    button.setProperty("result", outcome)
-    button.style().unpolish(button)
-    button.style().polish(button)

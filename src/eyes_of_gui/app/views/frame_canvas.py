@@ -10,7 +10,7 @@ replaces, did).
 
 from __future__ import annotations
 
-from PySide6.QtCore import QPoint, QPointF, QRectF, Qt, Signal
+from PySide6.QtCore import QEvent, QPoint, QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import QBrush, QColor, QMouseEvent, QResizeEvent, QWheelEvent
 from PySide6.QtWidgets import (
     QFrame,
@@ -34,7 +34,11 @@ class FrameCanvas(QGraphicsView):
     """Shows ``frame_rect`` of its scene, aspect kept; reports the mouse in scene coordinates."""
 
     mouse_moved = Signal(QPointF)
+    mouse_left = Signal()
     zoom_changed = Signal(float)
+    view_changed = Signal()
+    """What of the scene is in sight changed (zoom, drag, resize): overlays kept in sight
+    (the scale bar, arrows cut at the edge) are placed again."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -69,6 +73,11 @@ class FrameCanvas(QGraphicsView):
         super().mouseMoveEvent(event)
         if self._zoom > 1.0 and event.buttons() & Qt.MouseButton.LeftButton:
             self._centre = self.mapToScene(self.viewport().rect().center())  # dragged
+            self.view_changed.emit()
+
+    def leaveEvent(self, event: QEvent) -> None:  # noqa: N802 (Qt override)
+        self.mouse_left.emit()
+        super().leaveEvent(event)
 
     def wheelEvent(self, event: QWheelEvent) -> None:  # noqa: N802 (Qt override)
         notches = event.angleDelta().y() / 120.0
@@ -115,6 +124,17 @@ class FrameCanvas(QGraphicsView):
         if self._zoom > 1.0:
             self.scale(self._zoom, self._zoom)
             self.centerOn(self._centre or self._frame_rect.center())
+        self.view_changed.emit()
+
+    def visible_frame_rect(self) -> QRectF:
+        """The part of the frame in sight, in scene units (sensor pixels)."""
+        seen = self.mapToScene(self.viewport().rect()).boundingRect()
+        part = seen.intersected(self._frame_rect)
+        return part if not part.isEmpty() else QRectF(self._frame_rect)
+
+    def visible_rect(self) -> QRectF:
+        """All that is in sight, the margins beside the frame too, in scene units."""
+        return self.mapToScene(self.viewport().rect()).boundingRect()
 
 
 class Caption(QGraphicsRectItem):

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QGraphicsSimpleTextItem,
     QHBoxLayout,
     QLabel,
+    QSizePolicy,
     QVBoxLayout,
     QWidget,
 )
@@ -36,6 +37,7 @@ FLOW_COLOR = QColor(235, 45, 45)
 CORRECTION_COLOR = QColor(40, 215, 70)
 FALSE_COLOUR_MAP = "cividis"
 DEFAULT_ARROW_GAIN = 8.0
+HOVER_HINT = "hover a pixel"
 
 
 class FrameView(QWidget):
@@ -81,6 +83,12 @@ class FrameView(QWidget):
 
         self.waiting_text = Caption("no frame yet", QColor(200, 200, 200))
         scene.addItem(self.waiting_text)
+        # A frame that is no longer the device's current view: dimmed, and said since when.
+        self.stale_text = Caption("", QColor(255, 255, 255), fill=QColor(90, 90, 90, 220))
+        self.stale_text.setZValue(21)
+        self.stale_text.setVisible(False)
+        scene.addItem(self.stale_text)
+        self._stale_since: str | None = None
 
         scale_pen = QPen(QColor(255, 255, 255), 2.0)
         scale_pen.setCosmetic(True)
@@ -97,8 +105,13 @@ class FrameView(QWidget):
         scene.addItem(self.scale_text)
 
         self.hover_label = QLabel(
-            "hover a pixel", objectName=f"{name}HoverLabel", font=mono,
+            HOVER_HINT, objectName=f"{name}HoverLabel", font=mono,
             toolTip="Row, column and raw value of the pixel under the mouse")
+        # Its text never sizes it (a hover widened a maximised 1024 px window to 1037 px, and
+        # left the two views different sizes): it takes the width the view gives it.
+        self.hover_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        self.hover_label.setMinimumWidth(
+            self.hover_label.fontMetrics().horizontalAdvance(HOVER_HINT) + 4)
         self.zoom_label = QLabel(
             "", objectName=f"{name}ZoomLabel", font=mono,
             toolTip="Zoom: the mouse wheel over the frame; drag to move, double-click to fit")
@@ -132,7 +145,9 @@ class FrameView(QWidget):
         layout.addLayout(below)
 
         self.graphics.mouse_moved.connect(self._on_mouse_moved)
+        self.graphics.mouse_left.connect(lambda: self.hover_label.setText(HOVER_HINT))
         self.graphics.zoom_changed.connect(self._on_zoom_changed)
+        self.graphics.view_changed.connect(self._on_view_changed)
         self._apply_geometry()
         self._redraw_overlays()
         self.set_false_colour(False)
@@ -229,7 +244,25 @@ class FrameView(QWidget):
         self._correction = None
         self._redraw_overlays()
 
+    @property
+    def stale_since(self) -> str | None:
+        """Since when the frame shown is no longer current (``HH:MM:SS``), or None."""
+        return self._stale_since
+
+    def set_stale(self, since: str | None) -> None:
+        """Mark the frame shown as no longer current (``since``: when it came) or current again
+        (None). An empty view has nothing to mark."""
+        since = since if self._pixels is not None else None
+        if since == self._stale_since:
+            return
+        self._stale_since = since
+        self.image_item.setOpacity(0.45 if since is not None else 1.0)
+        if since is not None:
+            self.stale_text.setText(f"stale: last frame at {since}")
+        self.stale_text.setVisible(since is not None)
+
     def clear(self) -> None:
+        self.set_stale(None)
         self._pixels = None
         self.clear_vectors()
         self.image_item.clear()
@@ -262,22 +295,46 @@ class FrameView(QWidget):
         # Above the centre, so the correction arrow (still meaningful) stays visible.
         self.invalid_text.setPos(QPointF(centre.x(), rows * 0.22))
         self.waiting_text.setPos(centre)
-        y = rows - 1.0
-        length = min(self._gain, cols - 2.0)
-        self.scale_bar.setLine(1.0, y, 1.0 + length, y)
-        self.scale_text.setPos(1.0, y - 0.2)
+        self.stale_text.setPos(QPointF(centre.x(), rows * 0.78))
+        self._place_scale_bar()
+
+    def _place_scale_bar(self) -> None:
+        """The scale bar at the bottom left of the part of the frame in sight (zoomed too),
+        as long as one pixel of flow or, when that is wider than what is in sight, a part of
+        it that says which."""
+        seen = self.graphics.visible_frame_rect()
+        margin = seen.width() / 18.0
+        y = seen.bottom() - margin
+        length = min(self._gain, seen.width() - 2.0 * margin)
+        self.scale_bar.setLine(seen.left() + margin, y, seen.left() + margin + length, y)
+        self.scale_text.setPos(seen.left() + margin, y - 0.2 * margin)
         label = "1 px" if length == self._gain else f"{length / self._gain:.2g} px"
         self.scale_text.setText(f"{label} flow")
         # Anchored at its bottom left corner, in screen pixels.
         height = self.scale_text.boundingRect().height()
         self.scale_text.setTransform(QTransform.fromTranslate(0.0, -height))
 
+    def _in_sight(self, dx: float, dy: float) -> tuple[float, float, bool]:
+        """The arrow from the centre, cut where it would leave the view so its head stays in
+        sight (its direction readable); whether it was cut."""
+        centre = self._centre()
+        seen = self.graphics.visible_rect()
+        inset = seen.width() / 40.0
+        scale = 1.0
+        for d, low, high, at in ((dx, seen.left() + inset, seen.right() - inset, centre.x()),
+                                 (dy, seen.top() + inset, seen.bottom() - inset, centre.y())):
+            if d > 0 and at + d > high:
+                scale = min(scale, max(high - at, 0.0) / d)
+            elif d < 0 and at + d < low:
+                scale = min(scale, max(at - low, 0.0) / -d)
+        return dx * scale, dy * scale, scale < 1.0
+
     def _redraw_overlays(self) -> None:
         centre = self._centre()
         show_flow = self._overlay["flow"] and self._flow is not None
         if show_flow and self._flow is not None:
             dx, dy = self._flow
-            self.flow_arrow.set_vector(centre, dx * self._gain, dy * self._gain)
+            self.flow_arrow.set_vector(centre, *self._in_sight(dx * self._gain, dy * self._gain))
         self.flow_arrow.setVisible(show_flow)
 
         show_invalid = self._overlay["flow"] and self._flow_invalid is not None
@@ -287,14 +344,17 @@ class FrameView(QWidget):
 
         show_corr = self._overlay["correction"] and self._correction is not None
         if show_corr and self._correction is not None:
-            self.correction_arrow.set_vector(
-                centre, self._correction[0] * self._gain, self._correction[1] * self._gain
-            )
+            self.correction_arrow.set_vector(centre, *self._in_sight(
+                self._correction[0] * self._gain, self._correction[1] * self._gain))
         self.correction_arrow.setVisible(show_corr)
 
         show_scale = self._overlay["scale"] and self._pixels is not None
         self.scale_bar.setVisible(show_scale)
         self.scale_text.setVisible(show_scale)
+
+    def _on_view_changed(self) -> None:
+        self._place_scale_bar()
+        self._redraw_overlays()
 
     def _on_zoom_changed(self, zoom: float) -> None:
         self.zoom_label.setText("" if zoom == 1.0 else f"zoom {zoom:.1f}×")

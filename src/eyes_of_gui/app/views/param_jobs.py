@@ -19,6 +19,7 @@ from typing import Any, Protocol
 from eyes_of_gui.app.views.command_batch import CommandBatch
 from eyes_of_gui.app.views.command_status import describe_result
 from eyes_of_gui.app.views.param_table import DeviceParams, ParamEntry
+from eyes_of_gui.app.words import counted
 from eyes_of_gui.protocol.messages import (
     PARAMS,
     Axis,
@@ -155,8 +156,9 @@ class ParamJobs:
             return False
         assert self._job is not None
         if action is StorageAction.STORE and unwritten:
-            self._job.notes.append(f"{unwritten} edited value(s) not written yet were not "
-                                   "stored - Write, then Store")
+            verb = "was" if unwritten == 1 else "were"
+            self._job.notes.append(f"{counted(unwritten, 'edited value')} not written yet "
+                                   f"{verb} not stored - Write, then Store")
         self._batch.add([ParamStorage(int(action))])
         return True
 
@@ -267,7 +269,7 @@ class ParamJobs:
             read = f"read {len(self.params.entries)} parameters{pids} back"
             return f"{job.prefix}, {read}" if job.prefix else read[0].upper() + read[1:]
         if job.name == "write":
-            return f"Wrote {job.written} value(s)"
+            return f"Wrote {counted(job.written, 'value')}"
         return job.prefix
 
     def _apply_read(self, job: _Job) -> None:

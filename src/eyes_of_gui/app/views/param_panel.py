@@ -18,12 +18,13 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QFileDialog,
     QGridLayout,
     QHBoxLayout,
     QLabel,
+    QMessageBox,
     QPushButton,
     QScrollArea,
     QVBoxLayout,
@@ -42,14 +43,22 @@ from eyes_of_gui.app.views.param_profile import (
     read_profile,
     write_profile,
 )
-from eyes_of_gui.app.views.param_table import DeviceParams, ParamEntry, pid_steps, pid_text
+from eyes_of_gui.app.views.param_table import (
+    DeviceParams,
+    ParamEntry,
+    PidSteps,
+    pid_steps,
+    pid_text,
+)
 from eyes_of_gui.app.views.pid_panel import PidPanel
+from eyes_of_gui.app.words import counted
 from eyes_of_gui.protocol.messages import (
     Axis,
     Capability,
     Command,
     HelloReply,
     PidValues,
+    SetPid,
     StorageAction,
 )
 
@@ -81,6 +90,9 @@ class ParamPanel(QWidget):
         """The read running keeps the editors' edits (a reconnection's), showing the device's
         values beside them."""
         self._last_dir = ""
+        self._before_defaults: tuple[dict[int, int], dict[Axis, PidSteps]] | None = None
+        """The values and PID gains in force before the last Restore defaults (its undo)."""
+        self.defaults_question: QMessageBox | None = None
 
         self.source_label = QLabel("Not connected: connect to read the device's parameters.",
                                    objectName="paramSourceLabel", wordWrap=True)
@@ -105,6 +117,9 @@ class ParamPanel(QWidget):
         self.load_profile_button = self._button(
             "paramLoadProfileButton", "Load profile…",
             "Show the values of a profile file in the editors; Write sends them")
+        self.undo_defaults_button = self._button(
+            "paramUndoDefaultsButton", "Undo defaults",
+            "Put back the values and PID gains read before the last Restore defaults")
         self.pid_button = self._button("paramPidButton", "PID gains…",
                                        "Edit the PID gains in the PID panel")
         self._storage_buttons = (self.store_button, self.defaults_button, self.load_flash_button)
@@ -112,7 +127,8 @@ class ParamPanel(QWidget):
 
         device_row = QHBoxLayout()
         for button in (self.read_button, self.write_button, self.store_button,
-                       self.defaults_button, self.load_flash_button):
+                       self.defaults_button, self.undo_defaults_button,
+                       self.load_flash_button):
             device_row.addWidget(button)
         device_row.addStretch(1)
         file_row = QHBoxLayout()
@@ -147,7 +163,8 @@ class ParamPanel(QWidget):
         self.read_button.clicked.connect(self.read_all)
         self.write_button.clicked.connect(self.write_changed)
         self.store_button.clicked.connect(lambda: self._storage(StorageAction.STORE))
-        self.defaults_button.clicked.connect(lambda: self._storage(StorageAction.DEFAULTS))
+        self.defaults_button.clicked.connect(self.ask_restore_defaults)
+        self.undo_defaults_button.clicked.connect(self.undo_defaults)
         self.load_flash_button.clicked.connect(lambda: self._storage(StorageAction.LOAD))
         self.save_profile_button.clicked.connect(self.ask_save_profile)
         self.load_profile_button.clicked.connect(self.ask_load_profile)
@@ -179,6 +196,7 @@ class ParamPanel(QWidget):
             self.jobs.new_device(info.capabilities)
             self._device = DeviceName(info.device_name, info.firmware_version,
                                       f"{info.protocol_major}.{info.protocol_minor}")
+        self._before_defaults = None
         self._rebuild([])
         self.source_label.setText(f"{self._device}: parameters not read yet.")
         self.source_label.setStyleSheet("")
@@ -206,6 +224,7 @@ class ParamPanel(QWidget):
             if self._connected and not can(Capability.PARAM_STORAGE):
                 tip += f"\nUnavailable: {_NO_STORAGE}"
             button.setToolTip(tip)
+        self.undo_defaults_button.setEnabled(ready and self._before_defaults is not None)
         self.save_profile_button.setEnabled(bool(self.rows) or bool(self.params.pids))
         self.load_profile_button.setEnabled(ready and bool(self.rows))
         for row in self.rows.values():
@@ -252,6 +271,53 @@ class ParamPanel(QWidget):
             if known is not None and pid_steps(command) != known:
                 commands.append(command)
         return commands
+
+    def ask_restore_defaults(self) -> None:
+        """Ask before putting the factory defaults in force (``defaults_question``, window
+        modal); Undo defaults can put back what was in force."""
+        if not self._connected or self.jobs.busy:
+            return
+        box = QMessageBox(QMessageBox.Icon.Question, "Restore defaults",
+                          f"Put the factory defaults in force on {self._device.name}?",
+                          QMessageBox.StandardButton.Cancel, self)
+        box.setObjectName("restoreDefaultsQuestion")
+        box.setInformativeText("Every parameter and PID gain goes back to its default; the "
+                               "flash keeps what it has. Undo defaults puts back the values "
+                               "in force now.")
+        restore = box.addButton("Restore defaults", QMessageBox.ButtonRole.AcceptRole)
+        box.setDefaultButton(QMessageBox.StandardButton.Cancel)
+        box.setWindowModality(Qt.WindowModality.WindowModal)
+        box.finished.connect(lambda _: self._defaults_answered(box.clickedButton() is restore))
+        self.defaults_question = box
+        box.open()
+
+    def _defaults_answered(self, restore: bool) -> None:
+        self.defaults_question = None
+        if not restore:
+            self._say("Restore defaults cancelled: nothing changed.", "ack", announce=False)
+            return
+        self._before_defaults = (dict(self.params.values), dict(self.params.pids))
+        self._storage(StorageAction.DEFAULTS)
+
+    def undo_defaults(self) -> None:
+        """Write back the values and PID gains in force before the last Restore defaults."""
+        if self._before_defaults is None or not self._connected or self.jobs.busy:
+            return
+        values, pids = self._before_defaults
+        changed = {param_id: value for param_id, value in values.items()
+                   if param_id in self.rows and self.params.values.get(param_id) != value}
+        gains = [SetPid(int(axis), *steps) for axis, steps in pids.items()
+                 if self.params.pids.get(axis) != steps]
+        self._before_defaults = None
+        if not changed and not gains:
+            self._say("Nothing to undo: the values in force are those before the defaults.",
+                      "ack")
+            self._update_buttons()
+            return
+        for param_id in changed:
+            self.rows[param_id].mark("pending", "writing…")
+        self._started(self.jobs.write(changed, gains), "Putting back the values before the "
+                                                      "defaults")
 
     def _storage(self, action: StorageAction) -> None:
         if not self._connected:
@@ -335,8 +401,10 @@ class ParamPanel(QWidget):
             "panel and belong to the set: Read, Write, Store and profiles include them.")
 
     def _say(self, text: str, outcome: str, *, announce: bool = True) -> None:
+        """``outcome``: a command outcome ("ack", "nak"...) or "warn"."""
         self.status_label.setText(text)
-        self.status_label.setStyleSheet(outcome_style(outcome))
+        self.status_label.setStyleSheet(state_style("warn") if outcome == "warn"
+                                        else outcome_style(outcome))
         if announce:
             self.message.emit(text)
 
@@ -384,11 +452,14 @@ class ParamPanel(QWidget):
             for axis, steps in plan.pids.items():
                 self._pid_panel.show_pid(PidValues(int(axis), *steps))
         changed = sum(row.changed for row in self.rows.values()) + len(self._pid_changes())
-        skipped = (f" Left out {len(plan.skipped)} this device does not list: "
-                   f"{', '.join(plan.skipped)}." if plan.skipped else "")
+        skipped = (f" Left out {counted(len(plan.skipped), 'parameter')} this device does "
+                   f"not list: {', '.join(plan.skipped)}." if plan.skipped else "")
         self._update_buttons()
-        self._say(f"Loaded profile {name}: {changed} value(s) differ from the device - press "
-                  f"Write to send them.{skipped}{other}", "nak" if other else "ack")
+        differ = "differs" if changed == 1 else "differ"
+        # Loaded, but not all of it, or from another device: a warning, not a success.
+        self._say(f"Loaded profile {name}: {counted(changed, 'value')} {differ} from the device"
+                  f" - press Write to send them.{skipped}{other}",
+                  "warn" if other or skipped else "ack")
         return True
 
     def ask_save_profile(self) -> None:

@@ -82,6 +82,10 @@ class ReadoutPanel(QWidget):
         """When each field was last given a value (wall clock)."""
         self._box_of: dict[str, QGroupBox] = {}
         self._titles: dict[QGroupBox, str] = {}
+        self._staleable = {name for names in FIELD_GROUPS.values() for name in names}
+        """The fields that can go stale (the rates are worked out afresh: never)."""
+        self._row_name: dict[str, str] = {}
+        """A field's row label, to name it in its box's title when only it is stale."""
 
         flow_box = QGroupBox("Optical flow (px)", objectName="flowBox")
         grid = QGridLayout(flow_box)
@@ -148,9 +152,13 @@ class ReadoutPanel(QWidget):
         for box in (flow_box, corr_box, att_box, dev_box):
             layout.addWidget(box)
             self._titles[box] = box.title()
+            form = box.layout()
             for label in box.findChildren(QLabel):
                 if label.objectName() in self.labels:
                     self._box_of[label.objectName()] = box
+                    row = form.labelForField(label) if isinstance(form, QFormLayout) else None
+                    if isinstance(row, QLabel):
+                        self._row_name[label.objectName()] = row.text()
         layout.addStretch(1)
         outer = QVBoxLayout(self)
         outer.setContentsMargins(0, 0, 0, 0)
@@ -227,10 +235,17 @@ class ReadoutPanel(QWidget):
 
     def _retitle(self, box: QGroupBox) -> None:
         """The box's title, with since when its grey values are stale."""
-        times = [self._written_s[name] for name, holder in self._box_of.items()
-                 if holder is box and self.is_stale(name) and name in self._written_s]
+        shown = [name for name, holder in self._box_of.items()
+                 if holder is box and name in self._staleable
+                 and self.labels[name].text() != NO_VALUE]
+        stale = [name for name in shown if self.is_stale(name) and name in self._written_s]
+        times = [self._written_s[name] for name in stale]
         title = self._titles[box]
-        if times:
+        if times and len(stale) < len(shown):
+            # Only some of the box's values are old (after Stop: the latency, not the mode).
+            which = ", ".join(self._row_name.get(name, "some values") for name in stale)
+            title += f" — {which} stale since {_clock_text(max(times))}"
+        elif times:
             title += f" — stale since {_clock_text(max(times))}"
         if box.title() != title:
             box.setTitle(title)

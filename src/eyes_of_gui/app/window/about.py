@@ -18,13 +18,21 @@ from eyes_of_gui.protocol.messages import PROTOCOL_MAJOR, PROTOCOL_MINOR
 APP_TITLE = "Eyes OF Gimbal Platform"
 
 
-def about_text(firmware: str) -> str:
-    """Rich text for the About box; ``firmware`` as the handshake reported it, or why not."""
+def about_text(firmware: str, device_protocol: str | None = None) -> str:
+    """Rich text for the About box; ``firmware`` as the handshake reported it, or why not;
+    ``device_protocol`` the version the connected device speaks (None: no device answered)."""
+    app_protocol = f"{PROTOCOL_MAJOR}.{PROTOCOL_MINOR}"
+    if device_protocol is None:
+        protocol = f"{app_protocol} (the app's; no device connected)"
+    elif device_protocol == app_protocol:
+        protocol = f"{device_protocol} (the device's and the app's)"
+    else:
+        protocol = f"{device_protocol} (the device's; the app speaks {app_protocol})"
     return (
         f"<b>{APP_TITLE}</b><br>"
         "Monitor and drive the Eyes OF optical-flow gimbal platform, or its emulator.<br><br>"
         f"App: eyes-of-gui {__version__}<br>"
-        f"Protocol: {PROTOCOL_MAJOR}.{PROTOCOL_MINOR}<br>"
+        f"Protocol: {protocol}<br>"
         f"Firmware: {firmware}<br><br>"
         f"Python {platform.python_version()}, Qt {PySide6.QtCore.qVersion()}, "
         f"PySide6 {PySide6.__version__}, pyqtgraph {pg.__version__}, numpy {np.__version__}"
@@ -43,14 +51,17 @@ def shortcuts_text(actions: Iterable[QAction]) -> str:
 
 
 class HelpMenu:
-    """Help > About and Keyboard shortcuts over ``window``; ``firmware`` says what to show."""
+    """Help > About and Keyboard shortcuts over ``window``; ``firmware`` and ``device_protocol``
+    say what the connected device reported."""
 
-    def __init__(self, window: QWidget, firmware: Callable[[], str]) -> None:
+    def __init__(self, window: QWidget, firmware: Callable[[], str],
+                 device_protocol: Callable[[], str | None] = lambda: None) -> None:
         self._window = window
         self._firmware = firmware
+        self._device_protocol = device_protocol
 
     def about_text(self) -> str:
-        return about_text(self._firmware())
+        return about_text(self._firmware(), self._device_protocol())
 
     def show_about(self) -> None:
         QMessageBox.about(self._window, f"About {APP_TITLE}", self.about_text())

@@ -25,6 +25,8 @@ STALL_WARNING_S = 1.0
 """No byte for this long on an open link is shown as a warning (the device may be stopped)."""
 STALL_CHECK_MS = 250
 STALLED = "connected, no data"
+NO_DEVICE = "no device answers"
+"""The port is open but nothing answered the handshake: the device controls are off."""
 
 
 class LinkStatus(QObject):
@@ -76,9 +78,15 @@ class LinkStatus(QObject):
 
     def firmware_text(self) -> str:
         """The firmware of the device last connected, for Help > About, or why there is none."""
-        if self._firmware:
+        if self._firmware and self.bridge.is_connected:
             return self._firmware
         return "not reported" if self.bridge.is_connected else "not connected"
+
+    def protocol_text(self) -> str | None:
+        """The protocol version the connected device speaks, for Help > About (None: none
+        connected, or it did not answer the handshake)."""
+        device = self.bridge.device_info if self.bridge.is_connected else None
+        return None if device is None else f"{device.protocol_major}.{device.protocol_minor}"
 
     def opening(self, url: str, *, fallback: bool = False) -> None:
         """The window is connecting to ``url`` (the emulator because no hardware was found:
@@ -100,6 +108,7 @@ class LinkStatus(QObject):
     def replay_left(self) -> None:
         self._target = ""
         self.panel.set_replay(None)
+        self.panel.device_label.setText("")
         self.update_title()
 
     # ------------------------------------------------------------------ what the link does
@@ -113,6 +122,12 @@ class LinkStatus(QObject):
             line = f"reconnected to a different device: {info.different_device}"
             self._show(line, "warn", "reconnected to a different device", connected=True,
                        message=f"{line}; its previous state was not restored")
+            return
+        if device is None:
+            self._show(f"{NO_DEVICE} on {info.url}", "warn", NO_DEVICE, connected=True,
+                       message=f"{info.url} is open, but no device answered the handshake: "
+                               "check that the board is powered and that this is its port; "
+                               "the device controls stay off")
             return
         again = info.reconnected
         self._show(f"{'reconnected to' if again else 'connected to'} {info.url}", "ok",
@@ -132,13 +147,26 @@ class LinkStatus(QObject):
         self.panel.set_state(f"LOST — reconnecting (attempt {attempt}): {message}", "error")
         self.show_indicator(f"reconnecting ({attempt})", "error")
 
+    @property
+    def device_answers(self) -> bool:
+        """Whether the device connected to answered the handshake."""
+        return self.bridge.is_connected and self.bridge.device_info is not None
+
     def disconnected(self) -> None:
         self._show("disconnected", "info", "disconnected", "off", connected=False)
+        self.panel.device_label.setText("")
 
     def check_stall(self) -> None:
         """A link that is open but silent is flagged, a stream that resumes is cleared."""
         stats = self.bridge.stats() if self.bridge.state is LinkState.CONNECTED else None
         if stats is None or stats.last_rx_monotonic_s is None:
+            return
+        if self.bridge.device_info is None:
+            if stats.decoder.frames and self.indicator.text() == f"● {NO_DEVICE}":
+                # Something streams there, but without a handshake it is no device to drive.
+                self.show_indicator("streams, no handshake", "warn")
+                self.panel.set_state(f"a device streams on {self.bridge.url} but did not "
+                                     "answer the handshake: shown, not driven", "warn")
             return
         silent_s = self._clock_s() - stats.last_rx_monotonic_s
         if silent_s > STALL_WARNING_S:

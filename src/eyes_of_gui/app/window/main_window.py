@@ -127,7 +127,8 @@ class MainWindow(QMainWindow):
         self.status = StatusSink(self.statusBar(), self)
         self.link_status = LinkStatus(self.bridge, self.connection, self.status,
                                       self.setWindowTitle, parent=self)
-        self.help = HelpMenu(self, self.link_status.firmware_text)
+        self.help = HelpMenu(self, self.link_status.firmware_text,
+                             self.link_status.protocol_text)
         self.recording = RecordingControl(self.bridge, self.settings, self.status, self)
         self.replay = ReplayControl(self.bridge, self.settings, self.status, self)
         self.exporter = ExportControl(self.settings, self.status, lambda: self.replay.path, self)
@@ -321,6 +322,8 @@ class MainWindow(QMainWindow):
             return
         self.replay.leave()
         self._clear_views()
+        self.plots.clear()
+        self.controls.reset()
         self._resume.forget()
         self.link_status.opening(url, fallback=target is not None and target.fallback)
         self.recording.before_connect(url)
@@ -353,11 +356,18 @@ class MainWindow(QMainWindow):
             self._clear_views()
             if info.different_device is not None:
                 self.plots.clear()
-        self._set_commands_enabled(True)
+                self.controls.reset()
+        # Nothing answered the handshake: there is no device to command (its streams, if any,
+        # are still shown).
+        self._set_commands_enabled(device is not None)
         capabilities = device.capabilities if device is not None else 0
         self.controls.set_capabilities(capabilities)
         self.pid.set_capabilities(capabilities)
         window_settings.remember_connection(self.settings, info.url, self.bridge.baudrate)
+        if device is None:
+            self._demo = False
+            self.params.set_device(None)
+            return
         same_device_back = info.reconnected and info.different_device is None
         self._resume.connected(same_device_back=same_device_back)
         if same_device_back:  # it may have restarted: what is in force is read again
@@ -463,7 +473,7 @@ class MainWindow(QMainWindow):
     def _send_queued(self, command: Command) -> None:
         button = self.controls.button_for(command)
         if button is not None:
-            button.setProperty("result", "pending")
+            button.set_outcome("pending")
         self.send_command(command)
 
     @Slot(object)
