@@ -113,7 +113,6 @@ def test_frames_say_they_are_stale_after_stop_and_disconnect(qtbot, window):
     assert window.right_view.stale_since is not None
     assert window.left_view.stale_text.isVisible()
     assert window.left_view.stale_text.text().startswith("stale: last frame at ")
-    assert window.left_view.image_item.opacity() < 1.0
     qtbot.waitUntil(lambda: window.readout.text("modeLabel") == "IDLE", timeout=WAIT_MS)
     qtbot.waitUntil(lambda: window.readout.is_stale("latencyLabel"), timeout=WAIT_MS)
     title = window.readout.title_of("modeLabel")
@@ -121,7 +120,7 @@ def test_frames_say_they_are_stale_after_stop_and_disconnect(qtbot, window):
 
     window.controls.start_button.click()
     qtbot.waitUntil(lambda: window.left_view.stale_since is None, timeout=WAIT_MS)
-    assert window.left_view.image_item.opacity() == 1.0
+    assert not window.left_view.stale_text.isVisible()
     window.connection.connect_button.click()  # Disconnect
     qtbot.waitUntil(lambda: window.left_view.stale_since is not None, timeout=WAIT_MS)
 

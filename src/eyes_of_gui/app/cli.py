@@ -333,7 +333,8 @@ def main(argv: Sequence[str] | None = None, interrupted: threading.Event | None 
         ),
         settings=settings,
     )
-    if args.size is not None:
+    if args.size is not None:  # that size, not the first launch's maximised window
+        window.setWindowState(window.windowState() & ~Qt.WindowState.WindowMaximized)
         window.resize(*args.size)
     window.show()
 

@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QColor, QResizeEvent
+from PySide6.QtCore import QEvent, QObject, Qt, Signal
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QResizeEvent
 from PySide6.QtWidgets import (
     QDoubleSpinBox,
     QGraphicsItem,
@@ -155,14 +155,18 @@ class LivePlots(QWidget):
         self.trajectory_plot.addItem(self.trajectory_head)
         for plot in (self.dx_plot, self.dy_plot, self.attitude_plot, self.trajectory_plot):
             _cache_static_parts(plot)
+            _room_for_ticks(plot)
 
         self.grid_widget = QWidget(objectName="livePlotsGrid")
         self.grid = QGridLayout(self.grid_widget)
         self.grid.setContentsMargins(0, 0, 0, 0)
         self.grid.setSpacing(2)
         self.columns = 0
+        self._least_height: dict[QWidget, int] = {}
+        """Each plot's least height: its title, axes and legend, and curves to see."""
         self._arrange(4)
         self.scroll = scrolled(self.grid_widget)
+        self.scroll.viewport().installEventFilter(self)
 
         self._outer = QVBoxLayout(self)
         self._outer.setContentsMargins(2, 2, 2, 2)
@@ -187,6 +191,7 @@ class LivePlots(QWidget):
             self.grid.setColumnStretch(column, 1 if column < columns else 0)
         for row in range(2):
             self.grid.setRowStretch(row, 1 if row < 4 // columns else 0)
+        self._fill_rows()
 
     def _keep_plots_whole(self) -> None:
         """No plot smaller than its axes, title and legend (pyqtgraph would draw it cut off,
@@ -195,7 +200,8 @@ class LivePlots(QWidget):
             least = widget.getPlotItem().effectiveSizeHint(Qt.SizeHint.MinimumSize)
             least_px = MIN_TIME_PLOT_WIDTH_PX if widget is not self.trajectory_widget else 0
             widget.setMinimumWidth(max(least_px, int(np.ceil(least.width()))))
-            widget.setMinimumHeight(int(np.ceil(least.height())) + MIN_DATA_HEIGHT_PX)
+            self._least_height[widget] = int(np.ceil(least.height())) + MIN_DATA_HEIGHT_PX
+        self._fill_rows()
 
     def row_width_px(self) -> int:
         """The width the four plots need side by side."""
@@ -206,6 +212,26 @@ class LivePlots(QWidget):
     def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 (Qt override)
         self._relayout(event.size().width())
         super().resizeEvent(event)
+
+    def _fill_rows(self) -> None:
+        """In a 2x2 grid taller than the dock, each row is as tall as the dock shows: one row
+        of plots in sight whole, legends included, the other a scroll away (not two rows cut
+        at their middle)."""
+        if not self._least_height:
+            return
+        least = max(self._least_height.values())
+        rows = 4 // self.columns
+        room = self.scroll.viewport().height()
+        tall = rows > 1 and least * rows + self.grid.spacing() * (rows - 1) > room
+        for widget in self.widgets:
+            height = max(least, room) if tall else self._least_height[widget]
+            if widget.minimumHeight() != height:
+                widget.setMinimumHeight(height)
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 (Qt override)
+        if watched is self.scroll.viewport() and event.type() == QEvent.Type.Resize:
+            self._fill_rows()
+        return False
 
     def _relayout(self, width_px: int) -> None:
         self._keep_plots_whole()
@@ -370,6 +396,21 @@ class LivePlots(QWidget):
         for plot in (self.dx_plot, self.dy_plot, self.attitude_plot):
             plot.setXRange(-window_s, 0.0, padding=0.0)
         self._flow_dirty = self._attitude_dirty = True
+
+
+WIDEST_TICK = "-000.0"
+"""The widest tick label the left axes make room for (attitude in degrees, flow in px)."""
+
+
+def _room_for_ticks(plot: pg.PlotItem) -> None:
+    """A left axis as wide as its label and the widest tick label: pyqtgraph sizes it to the
+    ticks of the moment and put the label over a wider one ("-0.5", "15") as the data
+    changed."""
+    axis = plot.getAxis("left")
+    metrics = QFontMetrics(axis.style.get("tickFont") or QFont())
+    label_px = metrics.height() if axis.label.isVisible() else 0
+    axis.setWidth(metrics.horizontalAdvance(WIDEST_TICK) + label_px
+                  + abs(axis.style["tickLength"]) + axis.style["tickTextOffset"][0] + 6)
 
 
 def _cache_static_parts(plot: pg.PlotItem) -> None:

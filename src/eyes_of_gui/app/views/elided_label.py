@@ -1,15 +1,34 @@
 """A one-line label that ends in "…" when it is narrower than its text (GUI thread).
 
 QLabel cuts a line that doesn't fit at the widget's edge, mid-letter, with nothing to say more
-was there. ``ElidedLabel`` draws as much as fits followed by "…", asks its layout for no more
+was there. ``ElidedLabel`` draws the words that fit followed by "…" (``word_elided``: cut at a
+word's end, mid-word only when not even the first word fits), asks its layout for no more
 width than that needs, and shows the whole text in its tooltip while any is hidden.
 """
 
 from __future__ import annotations
 
 from PySide6.QtCore import QSize, Qt
-from PySide6.QtGui import QPainter, QPaintEvent, QResizeEvent
+from PySide6.QtGui import QFontMetrics, QPainter, QPaintEvent, QResizeEvent
 from PySide6.QtWidgets import QLabel, QWidget
+
+ELLIPSIS = "…"
+
+
+def word_elided(text: str, metrics: QFontMetrics, width: int) -> str:
+    """``text`` if it fits ``width`` pixels, else the words that fit and "…"."""
+    if metrics.horizontalAdvance(text) <= width:
+        return text
+    room = width - metrics.horizontalAdvance(ELLIPSIS)
+    cut = text
+    while cut:
+        end = cut.rstrip().rfind(" ")
+        if end <= 0:
+            break
+        cut = cut[:end].rstrip(" ,;:-·—")
+        if metrics.horizontalAdvance(cut) <= room:
+            return cut + ELLIPSIS
+    return metrics.elidedText(text, Qt.TextElideMode.ElideRight, width)
 
 
 class ElidedLabel(QLabel):
@@ -42,8 +61,7 @@ class ElidedLabel(QLabel):
     def paintEvent(self, event: QPaintEvent) -> None:  # noqa: N802 (Qt override)
         painter = QPainter(self)
         rect = self.contentsRect()
-        text = self.fontMetrics().elidedText(self.text(), Qt.TextElideMode.ElideRight,
-                                             rect.width())
+        text = word_elided(self.text(), self.fontMetrics(), rect.width())
         painter.drawText(rect, int(self.alignment()), text)
 
     def _update_tip(self) -> None:

@@ -83,7 +83,8 @@ class FrameView(QWidget):
 
         self.waiting_text = Caption("no frame yet", QColor(200, 200, 200))
         scene.addItem(self.waiting_text)
-        # A frame that is no longer the device's current view: dimmed, and said since when.
+        # A frame that is no longer the device's current view says so, and since when (its
+        # pixels are left as they were: the view stays pixel-exact).
         self.stale_text = Caption("", QColor(255, 255, 255), fill=QColor(90, 90, 90, 220))
         self.stale_text.setZValue(21)
         self.stale_text.setVisible(False)
@@ -256,7 +257,6 @@ class FrameView(QWidget):
         if since == self._stale_since:
             return
         self._stale_since = since
-        self.image_item.setOpacity(0.45 if since is not None else 1.0)
         if since is not None:
             self.stale_text.setText(f"stale: last frame at {since}")
         self.stale_text.setVisible(since is not None)

@@ -25,13 +25,15 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QMessageBox,
-    QPushButton,
     QScrollArea,
+    QSizePolicy,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
 
 from eyes_of_gui.app.theme import outcome_style, state_style
+from eyes_of_gui.app.views.elided_label import ElidedLabel
 from eyes_of_gui.app.views.param_editors import ParamRow
 from eyes_of_gui.app.views.param_jobs import ParamJobs
 from eyes_of_gui.app.views.param_profile import (
@@ -62,6 +64,7 @@ from eyes_of_gui.protocol.messages import (
     StorageAction,
 )
 
+_IGNORED = QSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
 UNKNOWN_DEVICE = DeviceName("a device that did not say its name", "?", "?")
 _HEADERS = ("parameter", "value", "range", "on the device", "")
 _NO_STORAGE = ("this device can't store parameters in its flash (no PARAM_STORAGE: an older "
@@ -94,8 +97,10 @@ class ParamPanel(QWidget):
         """The values and PID gains in force before the last Restore defaults (its undo)."""
         self.defaults_question: QMessageBox | None = None
 
-        self.source_label = QLabel("Not connected: connect to read the device's parameters.",
-                                   objectName="paramSourceLabel", wordWrap=True)
+        # One line each (the whole text in the tooltip when cut), so a 1024x600 screen's
+        # short dock still shows rows of the table.
+        self.source_label = ElidedLabel("Not connected: connect to read the device's parameters.",
+                                        objectName="paramSourceLabel", sizePolicy=_IGNORED)
         self.read_button = self._button("paramReadButton", "Read",
                                         "Read every parameter and PID gain from the device")
         self.write_button = self._button(
@@ -134,22 +139,25 @@ class ParamPanel(QWidget):
         file_row = QHBoxLayout()
         for button in (self.save_profile_button, self.load_profile_button, self.pid_button):
             file_row.addWidget(button)
-        file_row.addStretch(1)
 
         self._grid_host = QWidget(objectName="paramGrid")
         self._grid = QGridLayout(self._grid_host)
         self._grid.setColumnStretch(4, 1)
         for col, text in enumerate(_HEADERS):
-            header = QLabel(f"<b>{text}</b>")
+            header = QLabel(text)
+            bold = header.font()
+            bold.setBold(True)
+            header.setFont(bold)
             self._grid.addWidget(header, 0, col)
         self._grid.setRowStretch(1, 1)
         self.scroll = QScrollArea(objectName="paramScroll", widgetResizable=True)
         self.scroll.setWidget(self._grid_host)
 
-        self.pid_label = QLabel("", objectName="paramPidLabel", wordWrap=True,
-                                toolTip="The PID gains in force on the device, as last read; "
-                                        "edited in the PID panel")
-        self.status_label = QLabel("", objectName="paramStatusLabel", wordWrap=True)
+        self.pid_label = ElidedLabel("", objectName="paramPidLabel", sizePolicy=_IGNORED,
+                                     toolTip="The PID gains in force on the device, as last "
+                                             "read; edited in the PID panel")
+        file_row.addWidget(self.pid_label, stretch=1)
+        self.status_label = ElidedLabel("", objectName="paramStatusLabel", sizePolicy=_IGNORED)
 
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
@@ -157,7 +165,6 @@ class ParamPanel(QWidget):
         layout.addLayout(device_row)
         layout.addLayout(file_row)
         layout.addWidget(self.scroll, stretch=1)
-        layout.addWidget(self.pid_label)
         layout.addWidget(self.status_label)
 
         self.read_button.clicked.connect(self.read_all)
@@ -172,8 +179,11 @@ class ParamPanel(QWidget):
         self.show_pids()
         self._update_buttons()
 
-    def _button(self, name: str, text: str, tooltip: str) -> QPushButton:
-        return QPushButton(text, objectName=name, toolTip=tooltip)
+    def _button(self, name: str, text: str, tooltip: str) -> QToolButton:
+        # Tool buttons, as wide as their words (a push button is 80 px at least): the rows
+        # fit beside the readout on a 1024 px screen.
+        return QToolButton(text=text, objectName=name, toolTip=tooltip,
+                           toolButtonStyle=Qt.ToolButtonStyle.ToolButtonTextOnly)
 
     # ------------------------------------------------------------------ the device
 

@@ -17,8 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pyqtgraph as pg
-from PySide6.QtCore import QSettings, Qt, Slot
-from PySide6.QtGui import QCloseEvent, QShowEvent
+from PySide6.QtCore import QSettings, Qt, QTimer, Slot
+from PySide6.QtGui import QCloseEvent, QResizeEvent, QShowEvent
 from PySide6.QtWidgets import QApplication, QDockWidget, QHBoxLayout, QMainWindow, QWidget
 
 from eyes_of_gui.app.plots.live_plots import LivePlots
@@ -51,6 +51,7 @@ from eyes_of_gui.app.window.about import HelpMenu
 from eyes_of_gui.app.window.actions import MOVE_KEYS, build_menu_bar
 from eyes_of_gui.app.window.key_guard import guard_arrow_keys
 from eyes_of_gui.app.window.link_status import LinkStatus
+from eyes_of_gui.app.window.message_bar import MessageBar
 from eyes_of_gui.app.window.screenshot import ask_screenshot, save_screenshot
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import (
@@ -68,6 +69,12 @@ from eyes_of_gui.recording.urlhandler.protocol_replay import SCHEME as REPLAY_SC
 from eyes_of_gui.recording.urlhandler.protocol_replay import parse_replay_url
 
 logger = logging.getLogger(__name__)
+
+
+DOCK_SIZES_SETTLE_MS = 1000
+"""How long after the first show a resize still lays the docks out by default."""
+CONTROLS_WIDTH_PX = 230
+"""The controls' column, its scroll bar included."""
 
 
 @dataclass
@@ -122,6 +129,7 @@ class MainWindow(QMainWindow):
             link_stats=self.bridge.stats, drops_mark=lambda: self.bridge.drops_mark,
             rate_hz=self.options.display_rate_hz, parent=self,
         )
+        self.setStatusBar(MessageBar(self))
         self.queue = CommandQueue(self._send_queued)
         self.sender = CommandSender(self.bridge.send)
         self.status = StatusSink(self.statusBar(), self)
@@ -169,8 +177,12 @@ class MainWindow(QMainWindow):
         row.setContentsMargins(4, 4, 4, 4)
         row.addWidget(self.left_view, stretch=1)
         row.addWidget(self.right_view, stretch=1)
-        self.controls.setFixedWidth(230)
-        row.addWidget(self.controls)
+        # The controls scroll on a short screen rather than hold the plots dock down.
+        controls = scrolled(self.controls, keep_width=True)
+        controls.setFixedWidth(CONTROLS_WIDTH_PX)
+        self.controls.setFixedWidth(CONTROLS_WIDTH_PX - controls.verticalScrollBar().sizeHint()
+                                    .width())
+        row.addWidget(controls)
         self.setCentralWidget(central)
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.replay.bar)
 
@@ -181,8 +193,9 @@ class MainWindow(QMainWindow):
         self.plots_dock = self._dock("plotsDock", "Live plots", self.plots, bottom)
         # Panels taller than a small screen leaves them scroll (views/scrolling.py).
         self.pid_dock = self._dock("pidDock", "PID", scrolled(self.pid), bottom)
-        self.params_dock = self._dock("paramsDock", "Device parameters", scrolled(self.params),
-                                      bottom)
+        # The parameters' table scrolls itself: no scroll area around it (nested scroll bars
+        # left one row in sight at 1024x600).
+        self.params_dock = self._dock("paramsDock", "Device parameters", self.params, bottom)
         self.analysis_dock = self._dock("analysisDock", "Analysis", self.analysis, bottom)
         self.docks = (self.connection_dock, self.readout_dock, self.plots_dock, self.pid_dock,
                       self.params_dock)
@@ -513,8 +526,17 @@ class MainWindow(QMainWindow):
     def showEvent(self, event: QShowEvent) -> None:  # noqa: N802 (Qt override)
         super().showEvent(event)
         if self._sizes_pending:
-            # Dock sizes only take once the window has its real size.
-            self._sizes_pending = False
+            # Dock sizes only take once the window has its real size: once shown, and again
+            # as the window manager gives it (maximised on a small screen) in the first second.
+            self._default_dock_sizes()
+            QTimer.singleShot(DOCK_SIZES_SETTLE_MS, self._dock_sizes_settled)
+
+    def _dock_sizes_settled(self) -> None:
+        self._sizes_pending = False
+
+    def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 (Qt override)
+        super().resizeEvent(event)
+        if self._sizes_pending and self.isVisible():
             self._default_dock_sizes()
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 (Qt override)

@@ -14,8 +14,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from PySide6.QtCore import QByteArray, QSettings
-from PySide6.QtGui import QAction
+from PySide6.QtCore import QByteArray, QSettings, Qt
+from PySide6.QtGui import QAction, QGuiApplication, QScreen
 
 from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S, LivePlots
 from eyes_of_gui.app.settings_file import MARKER_KEY
@@ -28,6 +28,8 @@ from eyes_of_gui.sim.config import DEFAULT_TIMING
 
 SETTINGS_VERSION = 1
 DEFAULT_SIZE = (1280, 800)
+FRAME_ALLOWANCE = (16, 48)
+"""What a window manager's frame and title bar may add to a window (px), before it shows."""
 GEOMETRY_KEY = "window/geometry"
 STATE_KEY = "window/state"
 URL_KEY = "connection/url"
@@ -59,6 +61,14 @@ class Remembered(Protocol):
     def restoreState(self, state: QByteArray, version: int = 0) -> bool: ...  # noqa: N802
 
     def resize(self, width: int, height: int) -> None: ...
+
+    def move(self, x: int, y: int) -> None: ...
+
+    def screen(self) -> QScreen: ...
+
+    def windowState(self) -> Qt.WindowState: ...  # noqa: N802
+
+    def setWindowState(self, state: Qt.WindowState) -> None: ...  # noqa: N802
 
 
 @dataclass(frozen=True)
@@ -119,7 +129,7 @@ def restore(window: Remembered, settings: QSettings, overrides: Mapping[str, Any
     if isinstance(geometry, QByteArray | bytes):
         window.restoreGeometry(QByteArray(geometry))
     else:
-        window.resize(*DEFAULT_SIZE)
+        fit_first_launch(window)
     state = settings.value(STATE_KEY)
     restored = isinstance(state, QByteArray | bytes) and window.restoreState(
         QByteArray(state), SETTINGS_VERSION
@@ -128,6 +138,27 @@ def restore(window: Remembered, settings: QSettings, overrides: Mapping[str, Any
         override = overrides.get(setting.key)
         setting.show(window, value(settings, setting) if override is None else override)
     return bool(restored)
+
+
+def fit_first_launch(window: Remembered) -> None:
+    """The first launch's size: ``DEFAULT_SIZE`` where it fits whole, frame and title bar
+    included, on the screen the window opens on (its available geometry: without panels and
+    docks); otherwise maximised, so nothing (the readout, Disconnect, the status bar) is off
+    the screen of a 1024x600 or 1280x800 laptop."""
+    screen = window.screen() or QGuiApplication.primaryScreen()
+    width, height = DEFAULT_SIZE
+    if screen is None:
+        window.resize(width, height)
+        return
+    room = screen.availableGeometry()
+    if width + FRAME_ALLOWANCE[0] <= room.width() and height + FRAME_ALLOWANCE[1] <= room.height():
+        window.resize(width, height)
+        window.move(room.left() + (room.width() - width - FRAME_ALLOWANCE[0]) // 2,
+                    room.top() + (room.height() - height - FRAME_ALLOWANCE[1]) // 2)
+        return
+    window.resize(min(width, room.width() - FRAME_ALLOWANCE[0]),
+                  min(height, room.height() - FRAME_ALLOWANCE[1]))
+    window.setWindowState(window.windowState() | Qt.WindowState.WindowMaximized)
 
 
 def store(window: Remembered, settings: QSettings) -> None:
