@@ -263,7 +263,7 @@ def _attitude(i: int) -> bytes:
 
 
 def test_the_log_is_a_ring_and_says_what_a_reader_missed():
-    log = MessageLog(capacity=100)
+    log = MessageLog(stream_capacity=100, other_capacity=10)
     for i in range(350):
         log.add_frames(RX, [_attitude(i).strip(b"\x00")])
     entries, position, missed = log.since(0)
@@ -279,7 +279,7 @@ def test_what_the_log_and_the_console_keep_is_left_alone_by_the_garbage_collecto
     """Plain tuples of plain values: Python's collector stops tracking them, so 10 000 of them
     renewed 2000 times a second at 1000 frames/s don't make its full collections (40-80 ms
     each) come more often."""
-    log = MessageLog(capacity=10)
+    log = MessageLog(stream_capacity=10)
     log.add_frames(RX, [_attitude(i).strip(b"\x00") for i in range(10)])
     log.note("connected")
     kept = log.since(0)[0]
@@ -336,24 +336,25 @@ def test_a_stereo_frame_line_names_both_sensors_without_the_pixels():
 
 
 def test_the_console_never_holds_more_than_its_capacity(qtbot, window):
-    """An hour at 1000 frames/s is, to the console, the last ``capacity`` lines."""
+    """An hour at 1000 frames/s is, to the console, the last ``stream_capacity`` streams."""
     log = window.bridge.message_log
     console = _open_console(qtbot, window)
     frames = [_attitude(i).strip(b"\x00") for i in range(1000)]
-    for _batch in range(12):
+    for _batch in range(log.capacity // len(frames) + 1):
         log.add_frames(RX, frames)
         console.tick(force=True)
         assert console.model.rowCount() <= log.capacity
     assert console.model.rowCount() == log.capacity
-    assert len(log.since(log.oldest)[0]) == log.capacity
+    assert len(log.since(log.oldest)[0]) == log.stream_capacity
     assert console.model.lines([log.capacity - 1])[0].split("#")[1].split()[0] == "999"
     # A paused console that falls behind says how much it missed.
     qtbot.mouseClick(console.pause_button, Qt.MouseButton.LeftButton)
     for _ in range(7):
         log.add_frames(RX, frames)
     qtbot.mouseClick(console.pause_button, Qt.MouseButton.LeftButton)
-    # 2000 went by unseen, and one more to make room for the line that says so.
-    assert any(f"… 2001 messages not shown (only the last {log.capacity} are kept)" in text
+    # 2000 went by unseen (the ring keeps 5000 of the 7000).
+    assert any(f"… 2000 messages not shown (only the last {log.stream_capacity} of the "
+               f"streams and {log.other_capacity} others are kept)" in text
                for text in _lines(console))
     assert console.model.rowCount() == log.capacity
 
@@ -393,3 +394,4 @@ def test_lines_scrolled_back_to_stay_in_view_while_new_ones_come(qtbot, window):
     top = view.indexAt(view.viewport().rect().topLeft()).row()
     assert console.model.lines([top])[0] == reading
     assert bar.value() < bar.maximum()
+

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
@@ -19,6 +20,7 @@ from PySide6.QtCore import QEvent, QObject, Qt, Signal
 from PySide6.QtGui import QColor, QFont, QFontMetrics, QResizeEvent
 from PySide6.QtWidgets import (
     QDoubleSpinBox,
+    QFileDialog,
     QGraphicsItem,
     QGridLayout,
     QHBoxLayout,
@@ -28,6 +30,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.plots.plot_data import PLOT_COLUMNS, write_csv
 from eyes_of_gui.app.plots.plot_items import HeadMarker, PathCurve
 from eyes_of_gui.app.plots.ring_buffer import RingBuffer
 from eyes_of_gui.app.plots.series import (
@@ -47,10 +50,12 @@ from eyes_of_gui.app.plots.series import (
     decimate,
     flow_rows,
 )
+from eyes_of_gui.app.plots.time_cursor import TimeCursor
 from eyes_of_gui.app.theme import ThemeColours, style_plot
 from eyes_of_gui.app.views.live_view import for_live_data
 from eyes_of_gui.app.views.plot_legend import legend_below
 from eyes_of_gui.app.views.scrolling import scrolled
+from eyes_of_gui.app.words import counted
 from eyes_of_gui.protocol.messages import Attitude, FlowReport
 
 logger = logging.getLogger(__name__)
@@ -83,6 +88,8 @@ class LivePlots(QWidget):
     """Four plots fed from ring buffers, with ``pausePlotsButton`` and ``plotWindowSpin``."""
 
     paused_changed = Signal(bool)
+    message = Signal(str)
+    """What became of a save from a plot's menu, for the status bar."""
 
     def __init__(self, parent: QWidget | None = None, max_rate_hz: float = DEFAULT_MAX_RATE_HZ):
         super().__init__(parent)
@@ -157,6 +164,15 @@ class LivePlots(QWidget):
             _cache_static_parts(plot)
             _room_for_ticks(plot)
 
+        self._newest: dict[str, float | None] = {"flow": None, "attitude": None}
+        """The device time of each buffer's newest sample drawn (x = 0 of its plots)."""
+        self.by_name = {widget.objectName(): widget for widget in self.widgets}
+        self.cursor = TimeCursor(
+            {name: self.by_name[name] for name in ("flowDxPlot", "flowDyPlot", "attitudePlot")},
+            self.rows_of, lambda name: self._newest[PLOT_COLUMNS[name].buffer])
+        for widget in self.widgets:
+            self._add_save_actions(widget)
+
         self.grid_widget = QWidget(objectName="livePlotsGrid")
         self.grid = QGridLayout(self.grid_widget)
         self.grid.setContentsMargins(0, 0, 0, 0)
@@ -167,6 +183,8 @@ class LivePlots(QWidget):
         self._arrange(4)
         self.scroll = scrolled(self.grid_widget)
         self.scroll.viewport().installEventFilter(self)
+        for widget in self.widgets:
+            widget.installEventFilter(self)  # the time cursor goes when the pointer leaves
 
         self._outer = QVBoxLayout(self)
         self._outer.setContentsMargins(2, 2, 2, 2)
@@ -231,7 +249,61 @@ class LivePlots(QWidget):
     def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 (Qt override)
         if watched is self.scroll.viewport() and event.type() == QEvent.Type.Resize:
             self._fill_rows()
+        elif event.type() == QEvent.Type.Leave and watched in self.widgets:
+            self.cursor.hide()
         return False
+
+    # ------------------------------------------------------------------ a plot's data
+
+    def rows_of(self, name: str) -> np.ndarray:
+        """The samples plot ``name`` shows (its window), oldest first."""
+        buffer = self.flow if PLOT_COLUMNS[name].buffer == "flow" else self.attitude
+        last = buffer.last()
+        if last is None:
+            return buffer.view()
+        return buffer.since(T, float(last[T]) - self.window_s)
+
+    def _add_save_actions(self, widget: pg.PlotWidget) -> None:
+        """The plot's own menu (right button) saves its picture and its numbers."""
+        menu = widget.getPlotItem().vb.menu
+        menu.addSeparator()
+        name = widget.objectName()
+        for text, slot in (("Save plot as PNG…", self.ask_save_png),
+                           ("Save plot data as CSV…", self.ask_save_csv)):
+            action = menu.addAction(text)
+            action.setObjectName(f"{name}{'Png' if 'PNG' in text else 'Csv'}Action")
+            action.triggered.connect(lambda _=False, n=name, f=slot: f(n))
+
+    def save_png(self, name: str, path: str | Path) -> bool:
+        """Write plot ``name`` as the window shows it to a PNG; says what became of it."""
+        if self.by_name[name].grab().save(str(path), "PNG"):
+            self.message.emit(f"Saved the plot {_title(self.by_name[name])} to {path}")
+            return True
+        self.message.emit(f"Plot not saved: cannot write {path}")
+        return False
+
+    def save_csv(self, name: str, path: str | Path) -> bool:
+        """Write the samples plot ``name`` shows (its window) as CSV, with the device time."""
+        try:
+            count = write_csv(path, PLOT_COLUMNS[name], self.rows_of(name))
+        except OSError as exc:
+            self.message.emit(f"Plot data not saved: {path}: {exc.strerror or exc}")
+            return False
+        self.message.emit(f"Saved {counted(count, 'sample')} of the plot "
+                          f"{_title(self.by_name[name])} to {path}")
+        return True
+
+    def ask_save_png(self, name: str) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save plot as PNG", f"{name}.png",
+                                              "PNG images (*.png)")
+        if path:
+            self.save_png(name, path)
+
+    def ask_save_csv(self, name: str) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save plot data", f"{name}.csv",
+                                              "CSV tables (*.csv)")
+        if path:
+            self.save_csv(name, path)
 
     def _relayout(self, width_px: int) -> None:
         self._keep_plots_whole()
@@ -291,6 +363,8 @@ class LivePlots(QWidget):
         for curve in self.curves.values():
             curve.setData([], [])
         self.trajectory_head.setData([], [])
+        self._newest = {"flow": None, "attitude": None}
+        self.cursor.hide()
 
     def add_flows(self, reports: list[FlowReport]) -> None:
         if not reports:
@@ -349,6 +423,7 @@ class LivePlots(QWidget):
 
     def _draw_flow(self, window_s: float) -> None:
         newest = float(self.flow.last()[T])
+        self._newest["flow"] = newest
         flows = self.flow.since(T, newest - window_s)
         t, values = decimate(flows[:, T] - newest, flows[:, 1:])
         for side, (cx, cy) in (("left", (LDX, LDY)), ("right", (RDX, RDY)),
@@ -372,14 +447,17 @@ class LivePlots(QWidget):
         if finite.any():
             idx = int(np.flatnonzero(finite)[-1])
             self.trajectory_head.setData([flows[idx, FDX]], [flows[idx, FDY]])
+        self.cursor.refresh()
 
     def _draw_attitude(self, window_s: float) -> None:
         newest = float(self.attitude.last()[0])
+        self._newest["attitude"] = newest
         att = self.attitude.since(0, newest - window_s)
         ta, angles = decimate(att[:, 0] - newest, att[:, 1:4])
         for name, col in (("pitch", PITCH), ("roll", ROLL), ("yaw", YAW)):
             self.curves[name].setData(ta, angles[:, col - 1])
         self._fit(self.attitude_plot, "attitude", angles)
+        self.cursor.refresh()
 
     def _fit(self, plot: pg.PlotItem, key: str, values: np.ndarray) -> None:
         y_range = self._ranges[key].fit(values)
@@ -411,6 +489,10 @@ def _room_for_ticks(plot: pg.PlotItem) -> None:
     label_px = metrics.height() if axis.label.isVisible() else 0
     axis.setWidth(metrics.horizontalAdvance(WIDEST_TICK) + label_px
                   + abs(axis.style["tickLength"]) + axis.style["tickTextOffset"][0] + 6)
+
+
+def _title(widget: pg.PlotWidget) -> str:
+    return f"'{widget.getPlotItem().titleLabel.text}'"
 
 
 def _cache_static_parts(plot: pg.PlotItem) -> None:

@@ -2,17 +2,29 @@
 
 Widgets only: the bar says what the user asked for through its signals and shows what
 ``ReplayControl`` tells it (``show_position``, ``set_playing``...), never touching the player.
-The timeline slider counts milliseconds from the recording's first byte; while it is dragged,
-the position is not written back, and the seek happens when it is released (a click beside the
-handle, the keyboard or the wheel seek at once).
+The timeline slider counts milliseconds from the recording's first byte; a click goes to the
+moment clicked (``TimelineSlider``); while it is dragged, the position is not written back, and
+the seek happens when it is released (a click, the keyboard or the wheel seek at once). Space
+plays and pauses, Left and Right step a frame, while the bar is shown.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtWidgets import QComboBox, QLabel, QSlider, QToolBar, QToolButton, QWidget
+from PySide6.QtGui import QAction, QKeySequence, QMouseEvent
+from PySide6.QtWidgets import (
+    QComboBox,
+    QLabel,
+    QSlider,
+    QStyle,
+    QStyleOptionSlider,
+    QToolBar,
+    QToolButton,
+    QWidget,
+)
 
 from eyes_of_gui.app.theme import state_style
 
@@ -21,6 +33,7 @@ SPEEDS: tuple[tuple[str, float], ...] = (
     ("max", math.inf),
 )
 """The speeds offered, as (label, times real time); ``math.inf`` is as fast as possible."""
+PLAY, PAUSE = "▶ Play", "❚❚ Pause"
 
 
 def format_clock(t_s: float) -> str:
@@ -30,6 +43,26 @@ def format_clock(t_s: float) -> str:
         return f"{hours}:{rest // 60:02d}:{rest % 60:02d}"
     minutes, seconds = divmod(max(t_s, 0.0), 60)
     return f"{int(minutes)}:{seconds:04.1f}"
+
+
+class TimelineSlider(QSlider):
+    """A slider that goes where it is clicked (QSlider steps a page towards the click: a click
+    on a 20 s recording jumped ~2 s), then drags from there as from its handle."""
+
+    def mousePressEvent(self, event: QMouseEvent) -> None:  # noqa: N802 (Qt override)
+        if event.button() == Qt.MouseButton.LeftButton and self.maximum() > self.minimum():
+            option = QStyleOptionSlider()
+            self.initStyleOption(option)
+            handle = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                                 QStyle.SubControl.SC_SliderHandle, self)
+            if not handle.contains(event.position().toPoint()):
+                groove = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                                     QStyle.SubControl.SC_SliderGroove, self)
+                span = groove.width() - handle.width()
+                at = round(event.position().x()) - groove.x() - handle.width() // 2
+                self.setValue(QStyle.sliderValueFromPosition(
+                    self.minimum(), self.maximum(), at, max(span, 1), option.upsideDown))
+        super().mousePressEvent(event)
 
 
 class ReplayBar(QToolBar):
@@ -51,11 +84,16 @@ class ReplayBar(QToolBar):
         self._timeline_ready = False
 
         self.step_back_button = self._button("stepBackButton", "◀ Frame",
-                                             "Previous frame (pauses)", lambda: self._step(-1))
-        self.play_button = self._button("playButton", "▶ Play", "Play or pause", None)
+                                             "Previous frame (pauses; Left)",
+                                             lambda: self._step(-1))
+        self.play_button = self._button("playButton", PLAY, "Play or pause (Space)", None)
         self.play_button.setCheckable(True)
+        # As wide as the wider of its two words: the bar never shifts under the mouse.
+        metrics = self.play_button.fontMetrics()
+        self.play_button.setFixedWidth(max(metrics.horizontalAdvance(text)
+                                           for text in (PLAY, PAUSE)) + 16)
         self.play_button.toggled.connect(self._on_play_toggled)
-        self.step_button = self._button("stepButton", "Frame ▶", "Next frame (pauses)",
+        self.step_button = self._button("stepButton", "Frame ▶", "Next frame (pauses; Right)",
                                         lambda: self._step(+1))
         self.addSeparator()
         self.addWidget(QLabel(" Speed "))
@@ -70,7 +108,7 @@ class ReplayBar(QToolBar):
         )
         self.addWidget(self.speed_combo)
         self.addSeparator()
-        self.slider = QSlider(
+        self.slider = TimelineSlider(
             Qt.Orientation.Horizontal, objectName="timelineSlider", minimumWidth=240, maximum=0,
             toolTip="Timeline: drag or click to go to a moment of the recording")
         self.slider.valueChanged.connect(self._on_slider_value)
@@ -82,6 +120,21 @@ class ReplayBar(QToolBar):
         self.note_label = QLabel("", objectName="replayNote", styleSheet=state_style("warn"))
         self.addWidget(self.note_label)
         self.set_timeline_ready(False)
+        # The keys of a player, while the bar is shown (the MOVE keys are off in replay).
+        self.key_actions = {
+            name: self._key_action(name, key, slot) for name, key, slot in (
+                ("replayPlayPauseAction", Qt.Key.Key_Space, self.play_button.toggle),
+                ("replayStepBackAction", Qt.Key.Key_Left, self.step_back_button.click),
+                ("replayStepAction", Qt.Key.Key_Right, self.step_button.click))}
+
+    def _key_action(self, name: str, key: Qt.Key, slot: Callable[[], object]) -> QAction:
+        action = QAction(name, self, objectName=name, shortcut=QKeySequence(key),
+                         shortcutContext=Qt.ShortcutContext.WindowShortcut)
+        action.triggered.connect(slot)
+        # On a label of the bar (a tool bar makes a button of its own actions): a shortcut
+        # of a widget in sight, so only while the bar is.
+        self.position_label.addAction(action)
+        return action
 
     def _button(self, name: str, text: str, tip: str, slot: object) -> QToolButton:
         button = QToolButton(objectName=name, text=text, toolTip=tip,
@@ -108,7 +161,7 @@ class ReplayBar(QToolBar):
         self.play_button.blockSignals(True)
         self.play_button.setChecked(playing)
         self.play_button.blockSignals(False)
-        self.play_button.setText("❚❚ Pause" if playing else "▶ Play")
+        self.play_button.setText(PAUSE if playing else PLAY)
 
     def set_duration(self, duration_s: float) -> None:
         self._duration_s = max(duration_s, 0.0)
@@ -142,7 +195,7 @@ class ReplayBar(QToolBar):
     # ------------------------------------------------------------------ user input
 
     def _on_play_toggled(self, playing: bool) -> None:
-        self.play_button.setText("❚❚ Pause" if playing else "▶ Play")
+        self.play_button.setText(PAUSE if playing else PLAY)
         self.play_toggled.emit(playing)
 
     def _step(self, direction: int) -> None:

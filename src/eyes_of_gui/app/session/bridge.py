@@ -377,13 +377,20 @@ def _tapped(tap: RecordingTransport, transport: serial.SerialBase) -> Any:
 
 def _found_player(found: list[ReplaySource], tap: MessageTap, port: serial.SerialBase) -> Any:
     """The Link's ``wrap_transport`` for a recording: keep its port's player, read the port
-    through the console's tap.
+    through the console's tap, which stamps what it reads with the recorded time.
 
     Runs on the connect worker; the GUI thread reads ``found`` after ``_opened``.
     """
-    found.append(port.controller)
+    player: ReplaySource = port.controller
+    found.append(player)
+    tap.clock = partial(recorded_time_s, player)
     tap.replace_inner(port)
     return tap
+
+
+def recorded_time_s(player: ReplaySource) -> float:
+    """When what the player is replaying now was recorded (s since the epoch)."""
+    return player.header.start_unix_ns / 1e9 + player.position_s
 
 
 def _close_quietly(link: Link) -> None:

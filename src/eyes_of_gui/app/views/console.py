@@ -1,20 +1,24 @@
-"""The message console: every message in and out, and the link's events, one line each (GUI thread).
+"""The message console: every message in and out, and the link's events, one line each.
 
-Like cfclient's console tab or Serial Studio's terminal: time, direction, seq, type and decoded
-fields (``message_text``); a filter by message type, Pause, Copy (the selected lines, or all),
-Clear. The lines come from a ``ConsoleSource`` (the session's message log) when the display
-timer calls ``tick``: at most ``PERIOD_S`` apart and only while the console is in sight, so a
-closed console costs nothing and an open one appends a batch at a time however fast the device
-streams; it follows the newest line unless the view was scrolled back. Its rows are bounded as
-the log is (the last ``capacity``); a line's text is made only when it is shown or copied, and
-only its part in sight is drawn.
+GUI thread. Like cfclient's console tab or Serial Studio's terminal: time, direction, seq, type
+and decoded fields (``message_text``); a filter by message type, a search (text or regular
+expression), Pause, Copy (the selected lines, or all), Save, Clear. The lines come from a
+``ConsoleSource`` (the session's message log, which keeps the streams apart from commands,
+answers and events, and those longer) when the display timer calls ``tick``: at most
+``PERIOD_S`` apart and only while the console is in sight, so a closed console costs nothing
+and an open one appends a batch at a time however fast the device streams; it follows the
+newest line unless the view was scrolled back. Its rows are bounded as the log is; a line's
+text is made only when it is shown or copied, and only its part in sight is drawn.
 """
 
 from __future__ import annotations
 
+import heapq
+import re
 import time
 from collections import deque
 from collections.abc import Callable, Iterable
+from pathlib import Path
 from typing import Any, Protocol
 
 from PySide6.QtCore import (
@@ -36,9 +40,12 @@ from PySide6.QtGui import (
 )
 from PySide6.QtWidgets import (
     QAbstractItemView,
+    QCheckBox,
+    QFileDialog,
     QHBoxLayout,
     QHeaderView,
     QLabel,
+    QLineEdit,
     QMenu,
     QStyle,
     QStyledItemDelegate,
@@ -49,7 +56,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.theme import STATE_COLOURS
+from eyes_of_gui.app.theme import STATE_COLOURS, state_style
 from eyes_of_gui.app.views.message_text import (
     BAD_TYPE,
     EVENT,
@@ -81,6 +88,8 @@ class ConsoleSource(Protocol):
     """Where the lines come from (``session.message_log.MessageLog``)."""
 
     capacity: int
+    stream_capacity: int
+    other_capacity: int
 
     @property
     def oldest(self) -> int: ...
@@ -167,6 +176,8 @@ class ConsolePanel(QWidget):
 
     lines_added = Signal(int)
     """How many lines a batch added (after the filter)."""
+    saved = Signal(str)
+    """What became of Save…, for the status bar."""
 
     def __init__(self, source: ConsoleSource, parent: QWidget | None = None,
                  clock_s: Callable[[], float] = time.monotonic) -> None:
@@ -176,8 +187,11 @@ class ConsolePanel(QWidget):
         self._clock_s = clock_s
         self._position = source.oldest
         self._due_s = 0.0
-        self._parsed: deque[Parsed] = deque(maxlen=source.capacity)
-        """Every entry taken from the source, opened (the filter picks from these)."""
+        self._streams: deque[Parsed] = deque(maxlen=source.stream_capacity)
+        self._others: deque[Parsed] = deque(maxlen=source.other_capacity)
+        """Every entry taken from the source, opened, streams apart from the rest as the
+        source keeps them (the filter picks from these)."""
+        self._search: re.Pattern[str] | None = None
         self._shown_types = set(type_names())
         self.model = ConsoleModel(source.capacity, self)
 
@@ -207,6 +221,16 @@ class ConsolePanel(QWidget):
                                            toolTip="Copy every line shown")
         self.clear_button = QToolButton(text="Clear", objectName="consoleClearButton",
                                         toolTip="Forget the lines shown and kept")
+        self.save_button = QToolButton(text="Save…", objectName="consoleSaveButton",
+                                       toolTip="Save the lines shown (filtered) to a text file")
+        self.search_edit = QLineEdit(
+            objectName="consoleSearchEdit", placeholderText="Search", clearButtonEnabled=True,
+            toolTip="Show only the lines with this text (any case); with Regex, a regular "
+                    "expression")
+        self.search_edit.setMinimumWidth(self.search_edit.fontMetrics().horizontalAdvance(
+            "Search lines") + 24)
+        self.regex_check = QCheckBox("Regex", objectName="consoleRegexCheck",
+                                     toolTip="Search with a regular expression (Python's)")
         self.count_label = QLabel("", objectName="consoleCountLabel")
         # A fixed size: a new count never asks the window for a new layout (which repaints
         # all of it).
@@ -228,8 +252,9 @@ class ConsolePanel(QWidget):
 
         bar = QHBoxLayout()
         bar.setContentsMargins(0, 0, 0, 0)
-        for widget in (self.types_button, self.pause_button, self.copy_button,
-                       self.copy_all_button, self.clear_button):
+        for widget in (self.types_button, self.search_edit, self.regex_check,
+                       self.pause_button, self.copy_button, self.copy_all_button,
+                       self.save_button, self.clear_button):
             bar.addWidget(widget)
         bar.addStretch(1)
         bar.addWidget(self.count_label)
@@ -243,6 +268,9 @@ class ConsolePanel(QWidget):
         self.copy_button.clicked.connect(self.copy)
         self.copy_all_button.clicked.connect(self.copy_all)
         self.clear_button.clicked.connect(self.clear)
+        self.save_button.clicked.connect(self.ask_save)
+        self.search_edit.textChanged.connect(self._on_search_changed)
+        self.regex_check.toggled.connect(self._on_search_changed)
         self._show_count()
 
     # -- the filter ------------------------------------------------------------------------------
@@ -288,9 +316,39 @@ class ConsolePanel(QWidget):
             self._shown_types.discard(name)
         self._refilter()
 
+    def set_search(self, text: str, *, regex: bool = False) -> None:
+        """Show only the lines containing ``text`` (any case), or matching it as a regular
+        expression; "" shows every line the type filter lets through."""
+        self.regex_check.setChecked(regex)
+        self.search_edit.setText(text)
+        self._on_search_changed()
+
+    def _on_search_changed(self, *_: object) -> None:
+        text = self.search_edit.text()
+        pattern = text if self.regex_check.isChecked() else re.escape(text)
+        try:
+            self._search = re.compile(pattern, re.IGNORECASE) if text else None
+        except re.error as exc:
+            self._search = None
+            self.search_edit.setStyleSheet(state_style("error"))
+            self.search_edit.setToolTip(f"Not a regular expression: {exc}")
+            return
+        self.search_edit.setStyleSheet("")
+        self.search_edit.setToolTip("Show only the lines with this text (any case); with "
+                                    "Regex, a regular expression")
+        self._refilter()
+
+    def _passes(self, parsed: Parsed) -> bool:
+        return parsed[TYPE] in self._shown_types and (
+            self._search is None or self._search.search(line(parsed)) is not None)
+
+    def _kept(self) -> list[Parsed]:
+        """What is kept, streams and the rest, in the order it came."""
+        return list(heapq.merge(self._streams, self._others, key=_order))
+
     def _refilter(self) -> None:
         self._label_types()
-        self.model.reset([p for p in self._parsed if p[TYPE] in self._shown_types])
+        self.model.reset([p for p in self._kept() if self._passes(p)])
         self._show_count()
         self.view.scrollToBottom()
 
@@ -325,10 +383,12 @@ class ConsolePanel(QWidget):
         if missed:
             note: LogEntry = (entries[0][T_S] if entries else time.time(), EVENT,
                               f"… {missed} messages not shown (only the last "
-                              f"{self.source.capacity} are kept)")
+                              f"{self.source.stream_capacity} of the streams and "
+                              f"{self.source.other_capacity} others are kept)")
             parsed.insert(0, parse(note))
-        self._parsed.extend(parsed)
-        shown = [p for p in parsed if p[TYPE] in self._shown_types]
+        for item in parsed:
+            (self._streams if item[TYPE] in STREAM_TYPES else self._others).append(item)
+        shown = [p for p in parsed if self._passes(p)]
         bar = self.view.verticalScrollBar()
         following, at = bar.value() >= bar.maximum(), bar.value()
         dropped = self.model.append(shown)
@@ -375,9 +435,34 @@ class ConsolePanel(QWidget):
     def clear(self) -> None:
         """Forget every line, shown and kept; new ones keep coming."""
         self.source.clear()
-        self._parsed.clear()
+        self._streams.clear()
+        self._others.clear()
         self.model.reset([])
         self._show_count()
+
+
+    def save(self, path: str | Path) -> bool:
+        """Write the lines shown to a UTF-8 text file; says in the count label what became of
+        it (and returns whether it was written)."""
+        lines = self.model.lines()
+        try:
+            Path(path).write_text("\n".join(lines) + ("\n" if lines else ""), encoding="utf-8")
+        except OSError as exc:
+            self.saved.emit(f"Console not saved: {path}: {exc.strerror or exc}")
+            return False
+        self.saved.emit(f"Saved {len(lines)} console line{'s' if len(lines) != 1 else ''} "
+                        f"to {path}")
+        return True
+
+    def ask_save(self) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save the console", "eyes-of-console.txt",
+                                              "Text files (*.txt *.log)")
+        if path:
+            self.save(path)
+
+
+def _order(parsed: Parsed) -> float:
+    return parsed[T_S]
 
 
 class _LineDelegate(QStyledItemDelegate):

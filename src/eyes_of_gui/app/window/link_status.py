@@ -24,6 +24,7 @@ from eyes_of_gui.app.window.about import APP_TITLE
 STALL_WARNING_S = 1.0
 """No byte for this long on an open link is shown as a warning (the device may be stopped)."""
 STALL_CHECK_MS = 250
+REPLAY_TARGET = "replay: "
 STALLED = "connected, no data"
 NO_DEVICE = "no device answers"
 """The port is open but nothing answered the handshake: the device controls are off."""
@@ -67,9 +68,10 @@ class LinkStatus(QObject):
     def update_title(self) -> None:
         state = self.bridge.state
         suffix = ""
-        if state is LinkState.LOST:
+        replay = self._target.startswith(REPLAY_TARGET)  # a recording is no link to lose
+        if state is LinkState.LOST and not replay:
             suffix = " — connection lost"
-        elif state is LinkState.DISCONNECTED and self._target:
+        elif state is LinkState.DISCONNECTED and self._target and not replay:
             suffix = " — disconnected"
         target = f" — {self._target}" if self._target else ""
         self._set_title(f"{APP_TITLE}{target}{suffix}")
@@ -100,7 +102,7 @@ class LinkStatus(QObject):
         self.panel.device_label.setText("")
 
     def replaying(self, path: Path) -> None:
-        self._target = f"replay: {path.name}"
+        self._target = f"{REPLAY_TARGET}{path.name}"
         self._show(f"replay: {path.name}", "info", "replay", "replay", connected=True)
         self.panel.set_replay(path.name, str(path))
         self.panel.device_label.setText("")

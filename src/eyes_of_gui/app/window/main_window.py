@@ -252,6 +252,8 @@ class MainWindow(QMainWindow):
         self.connection.close_recording_requested.connect(self.replay.close_recording)
         self.connection.auto_reconnect_changed.connect(bridge.set_auto_reconnect)
         self.plots.paused_changed.connect(self._on_plots_paused)
+        self.plots.message.connect(lambda text: self.status.show(text, 8000))
+        self.console.saved.connect(lambda text: self.status.show(text, 8000))
         self.replay.entered.connect(self._on_replay_entered)
         self.replay.left.connect(self._on_replay_left)
         self.replay.rewound.connect(self.plots.clear)
@@ -441,6 +443,7 @@ class MainWindow(QMainWindow):
                 view.set_sensor_range(bits)
         self.plots.clear()
         self._set_commands_enabled(False)
+        self._move_keys(False)  # the arrow keys step the replay's frames now
         self.link_status.replaying(path)
         self.analysis.set_recording(path)
         self.analysis_dock.setVisible(True)
@@ -450,7 +453,12 @@ class MainWindow(QMainWindow):
         if info.player is not None:
             self.connection.device_label.setText(describe_recording(info.player))
 
+    def _move_keys(self, on: bool) -> None:
+        for direction in ("north", "south", "east", "west"):
+            self.menu_actions[f"{direction}Action"].setEnabled(on)
+
     def _on_replay_left(self) -> None:
+        self._move_keys(True)
         self.link_status.replay_left()
         self.analysis.set_recording(None)
         self.analysis_dock.setVisible(False)
