@@ -1,8 +1,10 @@
 """Connection panel: port list, baud rate, emulator options, connect/disconnect (GUI thread).
 
-The port combo lists the emulator, then the serial ports (likely platforms marked), or takes any
-URL typed in; the panel only asks (``connect_requested``), the bridge opens. In replay mode
-(``set_replay``) it shows ``replay: <file>`` and its button closes the recording.
+The port combo lists the emulator, the emulators running on a pty or TCP port, the serial
+ports (likely platforms marked) and the recent ports, or takes any URL typed in; a device that
+appears elsewhere while the one lost is looked for is offered (``offer``). The panel only asks
+(``connect_requested``), the bridge opens. In replay mode (``set_replay``) it shows
+``replay: <file>`` and its button closes the recording.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSizePolicy,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
 
+from eyes_of_gui.app.endpoints import running_emulators
 from eyes_of_gui.app.startup import DEMO_SCENE
 from eyes_of_gui.app.theme import state_style
 from eyes_of_gui.app.views.elided_label import ElidedLabel
@@ -60,6 +64,8 @@ class ConnectionPanel(QWidget):
     """One row: port, refresh, baud, scene, timing, auto-reconnect, connect, state."""
 
     connect_requested = Signal(str, int)
+    offer_taken = Signal(str, int)
+    """The offered port was chosen: connect there instead (url, baud rate)."""
     disconnect_requested = Signal()
     close_recording_requested = Signal()
     auto_reconnect_changed = Signal(bool)
@@ -69,6 +75,10 @@ class ConnectionPanel(QWidget):
         self.setObjectName("connectionPanel")
         self._connected = False
         self._replay_name: str | None = None
+        self._recent: list[str] = []
+        self._offered: str | None = None
+        self.offer_button = QToolButton(objectName="offerPortButton", visible=False)
+        self.offer_button.clicked.connect(self._take_offer)
 
         self.port_combo = QComboBox(
             objectName="portCombo", editable=True, insertPolicy=QComboBox.InsertPolicy.NoInsert,
@@ -128,6 +138,7 @@ class ConnectionPanel(QWidget):
         info_row = QHBoxLayout()
         outer.addLayout(info_row)
         info_row.addWidget(self.state_label, stretch=1)
+        info_row.addWidget(self.offer_button)
         info_row.addWidget(self.device_label, stretch=1)
 
         self.refresh_button.clicked.connect(self.refresh_ports)
@@ -140,7 +151,9 @@ class ConnectionPanel(QWidget):
     # -- ports ---------------------------------------------------------------------------------
 
     def refresh_ports(self) -> list[PortInfo]:
-        """Fill the combo again, keeping the current choice when it is still there."""
+        """Fill the combo again, keeping the current choice when it is still there: the
+        built-in emulator, the emulators running on a pty or TCP port, the serial ports, then
+        the ports used recently that are none of those."""
         current = self.target()
         try:
             ports = list_ports()
@@ -150,12 +163,51 @@ class ConnectionPanel(QWidget):
         self.port_combo.blockSignals(True)
         self.port_combo.clear()
         self.port_combo.addItem("Emulator (built-in)", EMULATOR_ITEM)
+        for endpoint in running_emulators():
+            self.port_combo.addItem(endpoint.label, endpoint.url)
         for port in ports:
             star = "★ " if port.likely_platform else ""
             self.port_combo.addItem(f"{star}{port.label()}", port.device)
+        for url in self._recent:
+            if self.port_combo.findData(url) < 0 and not url.startswith("emulator://"):
+                self.port_combo.addItem(f"Recent: {url}", url)
         self.port_combo.blockSignals(False)
         self.set_target(current)
         return ports
+
+    def set_recent(self, urls: list[str]) -> None:
+        """The ports connected to lately, newest first (offered at the end of the list)."""
+        self._recent = list(urls)
+        self.refresh_ports()
+
+    def listed(self) -> list[str]:
+        """The URLs the list offers now (the built-in emulator and the recent ones aside)."""
+        self.refresh_ports()
+        return [str(self.port_combo.itemData(i)) for i in range(self.port_combo.count())
+                if self.port_combo.itemData(i) != EMULATOR_ITEM
+                and not self.port_combo.itemText(i).startswith("Recent: ")]
+
+    def offer(self, url: str | None) -> None:
+        """Offer ``url`` (a device that appeared while the one lost is being looked for) on
+        a button beside the state line; None takes the offer away."""
+        self._offered = url
+        self.offer_button.setVisible(url is not None)
+        if url is not None:
+            self.offer_button.setText(f"Connect to {url}")
+            self.offer_button.setToolTip(
+                f"A device appeared on {url} while the one lost is looked for on its old "
+                "path: connect to it instead")
+
+    @property
+    def offered(self) -> str | None:
+        return self._offered
+
+    def _take_offer(self) -> None:
+        url, self._offered = self._offered, None
+        self.offer_button.setVisible(False)
+        if url is not None:
+            self.set_target(url)
+            self.offer_taken.emit(url, self.baudrate())
 
     def target(self) -> str:
         """The chosen item's data ("emulator" or a device path), or the URL typed in."""

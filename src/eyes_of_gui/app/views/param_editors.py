@@ -16,6 +16,7 @@ from PySide6.QtGui import QWheelEvent
 from PySide6.QtWidgets import QCheckBox, QComboBox, QLabel, QSizePolicy, QSpinBox, QWidget
 
 from eyes_of_gui.app.theme import outcome_style
+from eyes_of_gui.app.views.elided_label import ElidedLabel
 from eyes_of_gui.app.views.param_table import ParamEntry
 from eyes_of_gui.protocol.messages import ParamKind
 
@@ -45,6 +46,12 @@ class ParamRow(QObject):
                                   objectName=f"{key}RangeLabel", toolTip=tip)
         self.device_label = QLabel("—", objectName=f"{key}DeviceLabel",
                                    toolTip="The value in force on the device, as last read")
+        # The device's description in the table, one line (the whole in the tooltip).
+        self.description_label = ElidedLabel(entry.description, objectName=f"{key}DescriptionLabel",
+                                             toolTip=tip)
+        self.description_label.setSizePolicy(QSizePolicy.Policy.Ignored,
+                                             QSizePolicy.Policy.Preferred)
+        self.compare_label = QLabel("", objectName=f"{key}CompareLabel", visible=False)
         self.status_label = QLabel("", objectName=f"{key}StatusLabel")
         # As wide as the panel leaves it (the tooltip holds the whole sentence).
         self.status_label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
@@ -58,7 +65,25 @@ class ParamRow(QObject):
     @property
     def widgets(self) -> tuple[QWidget, ...]:
         return (self.name_label, self.editor, self.range_label, self.device_label,
-                self.status_label)
+                self.compare_label, self.status_label, self.description_label)
+
+    def show_compared(self, value: int | None, source: str) -> bool:
+        """Show what ``source`` (a profile file) holds for this parameter beside the device's
+        value, red where they differ; None: it holds none. Returns whether they differ."""
+        self.compare_label.setVisible(True)
+        if value is None:
+            self.compare_label.setText("—")
+            self.compare_label.setToolTip(f"{source} has no value for {self.entry.name}")
+            self.compare_label.setStyleSheet("")
+            return False
+        differs = self.device_value is not None and value != self.device_value
+        self.compare_label.setText(self.entry.value_text(value))
+        self.compare_label.setToolTip(
+            f"{source}: {self.entry.value_text(value)}"
+            + (f"; the device has {self.entry.value_text(self.device_value)}"
+               if differs and self.device_value is not None else ", as on the device"))
+        self.compare_label.setStyleSheet(outcome_style("nak") if differs else "")
+        return differs
 
     def value(self) -> int:
         editor = self.editor

@@ -66,7 +66,8 @@ from eyes_of_gui.protocol.messages import (
 
 _IGNORED = QSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
 UNKNOWN_DEVICE = DeviceName("a device that did not say its name", "?", "?")
-_HEADERS = ("parameter", "value", "range", "on the device", "")
+_HEADERS = ("parameter", "value", "range", "on the device", "compared", "", "description")
+COMPARE_COLUMN = 4
 _NO_STORAGE = ("this device can't store parameters in its flash (no PARAM_STORAGE: an older "
                "firmware, protocol 1.0)")
 _DOING = {StorageAction.STORE: "Storing", StorageAction.DEFAULTS: "Restoring the defaults",
@@ -125,6 +126,10 @@ class ParamPanel(QWidget):
         self.undo_defaults_button = self._button(
             "paramUndoDefaultsButton", "Undo defaults",
             "Put back the values and PID gains read before the last Restore defaults")
+        self.compare_button = self._button(
+            "paramCompareButton", "Compare…",
+            "Compare the device's values with a profile file: its values in a column, red "
+            "where they differ")
         self.pid_button = self._button("paramPidButton", "PID gains…",
                                        "Edit the PID gains in the PID panel")
         self._storage_buttons = (self.store_button, self.defaults_button, self.load_flash_button)
@@ -137,18 +142,23 @@ class ParamPanel(QWidget):
             device_row.addWidget(button)
         device_row.addStretch(1)
         file_row = QHBoxLayout()
-        for button in (self.save_profile_button, self.load_profile_button, self.pid_button):
+        for button in (self.save_profile_button, self.load_profile_button,
+                       self.compare_button, self.pid_button):
             file_row.addWidget(button)
 
         self._grid_host = QWidget(objectName="paramGrid")
         self._grid = QGridLayout(self._grid_host)
-        self._grid.setColumnStretch(4, 1)
+        self._grid.setColumnStretch(5, 1)
+        self._grid.setColumnStretch(6, 2)
         for col, text in enumerate(_HEADERS):
             header = QLabel(text)
             bold = header.font()
             bold.setBold(True)
             header.setFont(bold)
             self._grid.addWidget(header, 0, col)
+            if col == COMPARE_COLUMN:
+                self.compare_header = header
+                header.setVisible(False)
         self._grid.setRowStretch(1, 1)
         self.scroll = QScrollArea(objectName="paramScroll", widgetResizable=True)
         self.scroll.setWidget(self._grid_host)
@@ -175,6 +185,7 @@ class ParamPanel(QWidget):
         self.load_flash_button.clicked.connect(lambda: self._storage(StorageAction.LOAD))
         self.save_profile_button.clicked.connect(self.ask_save_profile)
         self.load_profile_button.clicked.connect(self.ask_load_profile)
+        self.compare_button.clicked.connect(self.ask_compare_profile)
         self.pid_button.clicked.connect(self.show_pid_requested.emit)
         self.show_pids()
         self._update_buttons()
@@ -237,6 +248,7 @@ class ParamPanel(QWidget):
         self.undo_defaults_button.setEnabled(ready and self._before_defaults is not None)
         self.save_profile_button.setEnabled(bool(self.rows) or bool(self.params.pids))
         self.load_profile_button.setEnabled(ready and bool(self.rows))
+        self.compare_button.setEnabled(bool(self.rows))
         for row in self.rows.values():
             row.editor.setEnabled(self._connected)
 
@@ -371,6 +383,7 @@ class ParamPanel(QWidget):
         self._say(summary, "ack" if ok else "nak", announce=announce)
 
     def _rebuild(self, entries: list[ParamEntry]) -> None:
+        self.compare_header.setVisible(False)
         self._grid.setRowStretch(len(self.rows) + 1, 0)
         for row in self.rows.values():
             for widget in row.widgets:
@@ -471,6 +484,40 @@ class ParamPanel(QWidget):
                   f" - press Write to send them.{skipped}{other}",
                   "warn" if other or skipped else "ack")
         return True
+
+    def compare_profile(self, path: str | Path) -> int | None:
+        """Show a profile's values beside the device's (the "compared" column, red where they
+        differ), changing nothing; returns how many differ (None: the file can't be read)."""
+        name = Path(path).name
+        try:
+            profile = read_profile(path)
+        except ProfileError as exc:
+            self._say(f"Not compared: {exc}.", "nak")
+            return None
+        self.compare_header.setText(f"in {name}")
+        self.compare_header.setVisible(True)
+        differ = [row.entry.name for row in self.rows.values()
+                  if row.show_compared(profile.params.get(row.entry.name), name)]
+        missing = sum(row.entry.name not in profile.params for row in self.rows.values())
+        extra = [n for n in profile.params if self.params.by_name(n) is None]
+        parts = [f"{counted(len(differ), 'parameter')} of {len(self.rows)} "
+                 f"{'differs' if len(differ) == 1 else 'differ'} from {name}"
+                 + (f": {', '.join(differ)}" if differ else "")]
+        if missing:
+            parts.append(f"{counted(missing, 'parameter')} not in it")
+        if extra:
+            parts.append(f"it has {counted(len(extra), 'parameter')} this device does not "
+                         f"list: {', '.join(extra)}")
+        self._say("; ".join(parts) + ".", "warn" if differ or extra else "ack")
+        return len(differ)
+
+    def ask_compare_profile(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Compare with a parameter profile",
+                                              self._last_dir or str(Path.home()),
+                                              f"Parameter profiles (*{SUFFIX});;JSON (*.json)")
+        if path:
+            self._last_dir = str(Path(path).parent)
+            self.compare_profile(path)
 
     def ask_save_profile(self) -> None:
         stem = re.sub(r"[^A-Za-z0-9]+", "-", self._device.name).strip("-").lower() or "device"

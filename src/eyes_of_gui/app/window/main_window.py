@@ -109,6 +109,8 @@ class MainWindow(QMainWindow):
         self._closed = False
         self._demo = False
         self._resume = ResumeTracker()
+        self._ports_at_loss: set[str] = set()
+        """The ports listed when the link was lost (a new one is offered while reconnecting)."""
 
         # The parts, each made from what it needs.
         self.bridge = LinkBridge(parent=self)
@@ -248,6 +250,9 @@ class MainWindow(QMainWindow):
         bridge.lost.connect(self.display.link_ended)
         bridge.disconnected.connect(self.display.link_ended)
         self.connection.connect_requested.connect(self.connect_to)
+        self.connection.offer_taken.connect(self.connect_to)
+        bridge.lost.connect(self._note_ports_at_loss)
+        bridge.reconnect_failed.connect(self._offer_new_port)
         self.connection.disconnect_requested.connect(self.disconnect_link)
         self.connection.close_recording_requested.connect(self.replay.close_recording)
         self.connection.auto_reconnect_changed.connect(bridge.set_auto_reconnect)
@@ -346,6 +351,7 @@ class MainWindow(QMainWindow):
 
     @Slot()
     def disconnect_link(self) -> None:
+        self.connection.offer(None)
         self.queue.clear()
         self.bridge.disconnect_link()
         self._commands_off()
@@ -378,7 +384,9 @@ class MainWindow(QMainWindow):
         capabilities = device.capabilities if device is not None else 0
         self.controls.set_capabilities(capabilities)
         self.pid.set_capabilities(capabilities)
-        window_settings.remember_connection(self.settings, info.url, self.bridge.baudrate)
+        self.connection.offer(None)
+        self.connection.set_recent(window_settings.remember_connection(
+            self.settings, info.url, self.bridge.baudrate))
         if device is None:
             self._demo = False
             self.params.set_device(None)
@@ -393,6 +401,18 @@ class MainWindow(QMainWindow):
         if self._demo:
             self._demo = False
             self.queue.run(DEMO_COMMANDS)
+
+    def _note_ports_at_loss(self, _reason: str) -> None:
+        self._ports_at_loss = set(self.connection.listed())
+
+    def _offer_new_port(self, _attempt: int, _message: str) -> None:
+        """While the lost device is looked for on its path, a port that appeared since (a
+        replug on another path, an emulator restarted) is offered."""
+        new = [url for url in self.connection.listed() if url not in self._ports_at_loss]
+        if new and self.connection.offered is None:
+            self.connection.offer(new[0])
+            self.status.show(f"A device appeared on {new[0]}: Connect to it from the "
+                             "connection panel, or wait for the one lost", 15000)
 
     def _on_connect_failed(self, _message: str) -> None:
         self.queue.clear()

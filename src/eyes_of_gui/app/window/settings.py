@@ -34,6 +34,8 @@ GEOMETRY_KEY = "window/geometry"
 STATE_KEY = "window/state"
 URL_KEY = "connection/url"
 BAUDRATE_KEY = "connection/baudrate"
+RECENT_KEY = "connection/recent"
+RECENT_PORTS = 8
 THEME_KEY = "view/theme"
 AUTO_RECONNECT_KEY = "connection/auto_reconnect"
 
@@ -134,6 +136,7 @@ def restore(window: Remembered, settings: QSettings, overrides: Mapping[str, Any
     restored = isinstance(state, QByteArray | bytes) and window.restoreState(
         QByteArray(state), SETTINGS_VERSION
     )
+    window.connection.set_recent(recent_ports(settings))
     for setting in SETTINGS:
         override = overrides.get(setting.key)
         setting.show(window, value(settings, setting) if override is None else override)
@@ -172,6 +175,19 @@ def store(window: Remembered, settings: QSettings) -> None:
     settings.sync()
 
 
-def remember_connection(settings: QSettings, url: str, baudrate: int) -> None:
+def remember_connection(settings: QSettings, url: str, baudrate: int) -> list[str]:
+    """Keep the connection made; returns the recent ports, newest first."""
     settings.setValue(URL_KEY, url)
     settings.setValue(BAUDRATE_KEY, baudrate)
+    ports = [url, *(u for u in recent_ports(settings) if u != url)][:RECENT_PORTS]
+    settings.setValue(RECENT_KEY, ports)
+    return ports
+
+
+def recent_ports(settings: QSettings) -> list[str]:
+    """The ports connected to lately, newest first (an unusable value: none)."""
+    saved = settings.value(RECENT_KEY, [])
+    if isinstance(saved, str):
+        saved = [saved]
+    return [u for u in saved if isinstance(u, str) and u][:RECENT_PORTS] if isinstance(
+        saved, list) else []
