@@ -22,8 +22,8 @@ from PySide6.QtGui import QGuiApplication
 from PySide6.QtWidgets import QApplication
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.message_text import type_names
 from eyes_of_gui.app.startup import StartTarget
-from eyes_of_gui.app.views.message_text import type_names
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.sim.config import emulator_url
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 import pytest
 from PySide6.QtCore import QTimer
 
+from eyes_of_gui.app.model.telemetry import TelemetryStore
 from eyes_of_gui.app.plots.live_plots import LivePlots
 from eyes_of_gui.app.session import display as display_module
 from eyes_of_gui.app.session.display import DisplayController
-from eyes_of_gui.app.session.telemetry import TelemetryStore
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_view import FrameView
 from eyes_of_gui.app.views.pid_panel import PidPanel

@@ -11,17 +11,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from eyes_of_gui.analysis.step_fit import fit_first_order
-from eyes_of_gui.app.plots.ring_buffer import RingBuffer
-from eyes_of_gui.app.session.command_queue import CommandQueue
-from eyes_of_gui.app.session.display import link_figures
-from eyes_of_gui.app.session.resume import resume_commands
-from eyes_of_gui.app.session.telemetry import DeviceClock, RateMeter, TelemetryStore
-from eyes_of_gui.app.startup import choose_start_target
-from eyes_of_gui.app.views.command_status import (
+from eyes_of_gui.app.model.command_status import (
     command_name,
     describe_result,
     technical_result,
 )
+from eyes_of_gui.app.model.telemetry import DeviceClock, RateMeter, TelemetryStore
+from eyes_of_gui.app.plots.ring_buffer import RingBuffer
+from eyes_of_gui.app.session.command_queue import CommandQueue
+from eyes_of_gui.app.session.display import link_figures
+from eyes_of_gui.app.session.resume import resume_commands
+from eyes_of_gui.app.startup import choose_start_target
 from eyes_of_gui.app.views.flow_verdict import invalid_reason
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.link import CommandResult

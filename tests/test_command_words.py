@@ -8,13 +8,13 @@ import pytest
 from PySide6.QtCore import Qt
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
-from eyes_of_gui.app.startup import StartTarget
-from eyes_of_gui.app.views.command_status import (
+from eyes_of_gui.app.model.command_status import (
     command_name,
     describe_result,
     nak_sentence,
     technical_result,
 )
+from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.commands import CommandResult
 from eyes_of_gui.protocol.messages import (

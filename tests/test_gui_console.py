@@ -20,8 +20,8 @@ from PySide6.QtGui import QGuiApplication
 from PySide6.QtWidgets import QMenu, QTabBar, QToolButton
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.message_text import BAD_TYPE, DATA, RX, line, parse
 from eyes_of_gui.app.session.message_log import MessageLog, MessageTap
-from eyes_of_gui.app.views.message_text import BAD_TYPE, DATA, RX, line, parse
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.conformance.frames import bad_crc
 from eyes_of_gui.protocol import framing

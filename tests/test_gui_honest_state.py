@@ -20,8 +20,8 @@ from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QApplication
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.telemetry import DeviceClock
 from eyes_of_gui.app.recording.replay_control import describe_recording
-from eyes_of_gui.app.session.telemetry import DeviceClock
 from eyes_of_gui.app.theme import STATE_COLOURS
 from eyes_of_gui.app.views.controls import NO_COMMAND
 from eyes_of_gui.app.views.frame_view import FrameView

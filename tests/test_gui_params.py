@@ -13,12 +13,12 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtWidgets import QScrollArea
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.param_jobs import ParamJobs
+from eyes_of_gui.app.model.param_profile import FORMAT, VERSION
+from eyes_of_gui.app.model.param_table import enum_names
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.theme import STATE_COLOURS
 from eyes_of_gui.app.views import param_panel
-from eyes_of_gui.app.views.param_jobs import ParamJobs
-from eyes_of_gui.app.views.param_profile import FORMAT, VERSION
-from eyes_of_gui.app.views.param_table import enum_names
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.commands import CommandResult
 from eyes_of_gui.protocol.messages import (

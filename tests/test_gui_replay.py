@@ -10,9 +10,9 @@ import pytest
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.telemetry import TelemetryStore
 from eyes_of_gui.app.recording import export_control
 from eyes_of_gui.app.session.bridge import LinkState
-from eyes_of_gui.app.session.telemetry import TelemetryStore
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.link import Link
 from eyes_of_gui.protocol.messages import FlowReport, SetReference, Start, StereoFrame

@@ -16,9 +16,9 @@ from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtGui import QImage
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.message_text import RX, TX
 from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.session.message_log import MessageLog
-from eyes_of_gui.app.views.message_text import RX, TX
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol.link import Link

@@ -14,8 +14,8 @@ import threading
 import pytest
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.telemetry import DeviceClock
 from eyes_of_gui.app.session.bridge import LinkState
-from eyes_of_gui.app.session.telemetry import DeviceClock
 from eyes_of_gui.app.views.readout import FIELD_GROUPS, NO_VALUE, format_px
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.link import Link

@@ -30,6 +30,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.model.words import counted
 from eyes_of_gui.app.plots.plot_data import PLOT_COLUMNS, write_csv
 from eyes_of_gui.app.plots.plot_items import HeadMarker, PathCurve
 from eyes_of_gui.app.plots.ring_buffer import RingBuffer
@@ -55,7 +56,6 @@ from eyes_of_gui.app.theme import ThemeColours, style_plot
 from eyes_of_gui.app.views.live_view import for_live_data
 from eyes_of_gui.app.views.plot_legend import legend_below
 from eyes_of_gui.app.views.scrolling import scrolled
-from eyes_of_gui.app.words import counted
 from eyes_of_gui.protocol.messages import Attitude, FlowReport
 
 logger = logging.getLogger(__name__)

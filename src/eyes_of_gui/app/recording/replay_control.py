@@ -17,13 +17,13 @@ import numpy as np
 from PySide6.QtCore import QObject, QSettings, Signal
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
+from eyes_of_gui.app.model.words import counted, duration, local_time
 from eyes_of_gui.app.recording.recording_control import FILE_FILTER, remembered_folder
 from eyes_of_gui.app.recording.recording_job import RecordingJob
 from eyes_of_gui.app.recording.replay_bar import ReplayBar
 from eyes_of_gui.app.recording.replay_numbers import FrameNumbers
 from eyes_of_gui.app.session.bridge import ConnectionInfo, LinkBridge
 from eyes_of_gui.app.status_sink import StatusSink
-from eyes_of_gui.app.words import counted, duration, local_time
 from eyes_of_gui.recording import RecordingFormatError, RecordingReader, ReplaySource
 from eyes_of_gui.recording.container import ReadReport, RecordingHeader
 from eyes_of_gui.recording.index import ReplayIndex

@@ -20,8 +20,8 @@ from typing import Any
 import serial
 from PySide6.QtCore import QObject, QTimer, Signal, Slot
 
+from eyes_of_gui.app.model.telemetry import TelemetryStore
 from eyes_of_gui.app.session.message_log import MessageLog, MessageTap
-from eyes_of_gui.app.session.telemetry import TelemetryStore
 from eyes_of_gui.protocol.errors import ProtocolVersionError
 from eyes_of_gui.protocol.link import CommandResult, Link, LinkStats
 from eyes_of_gui.protocol.messages import Ack, Attitude, Command, HelloReply, Message, Nak

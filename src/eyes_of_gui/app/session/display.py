@@ -4,6 +4,7 @@ GUI thread, at most 60 ticks a second. Each tick shows the newest frame and its 
 and plots change with a frame, at most 10 times a second (on the timer alone while no frames
 come), rates twice a second. The single-shot ``displayTimer`` is armed 100 ms after each tick,
 and sooner when the store wakes it for a new frame or flow report (docs/app.md, "How it works").
+Each tick ends with a ``DisplaySnapshot`` (``snapshot_ready``) for the panels that read it.
 With each readout write, and twice a second, it also greys what is no longer true: numbers
 of a device that stopped, went quiet or whose link closed (``stale_groups``).
 """
@@ -17,8 +18,9 @@ from dataclasses import dataclass
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
+from eyes_of_gui.app.model.snapshot import DisplaySnapshot
+from eyes_of_gui.app.model.telemetry import DeviceClock, Drained, RateMeter, TelemetryStore
 from eyes_of_gui.app.plots.live_plots import LivePlots
-from eyes_of_gui.app.session.telemetry import DeviceClock, Drained, RateMeter, TelemetryStore
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.flow_verdict import invalid_reason
 from eyes_of_gui.app.views.frame_view import FrameView
@@ -75,6 +77,8 @@ class DisplayController(QObject):
 
     frame_shown = Signal(object)
     """The frame id just drawn (an int up to 2**32 - 1: wider than a Qt int)."""
+    snapshot_ready = Signal(object)
+    """A ``DisplaySnapshot`` at the end of every tick, for the panels that read it."""
     _data_ready = Signal()
 
     def __init__(
@@ -264,6 +268,11 @@ class DisplayController(QObject):
         if force or now_s >= self._figures_due_s:
             self._figures_due_s = now_s + FIGURES_PERIOD_S
             self._show_figures(now_s)
+        self.snapshot_ready.emit(DisplaySnapshot(
+            now_s=now_s, frame=self._last_frame, new_frame=drained.frame is not None,
+            flows=tuple(f.report for f in drained.flows), attitudes=tuple(drained.attitudes),
+            status=self._status, stale=frozenset(self.stale_groups(now_s)),
+            link_open=self._link_open))
 
     # -- pieces --------------------------------------------------------------------------------
 

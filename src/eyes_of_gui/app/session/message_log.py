@@ -22,7 +22,7 @@ from collections import deque
 from collections.abc import Callable
 from typing import Any
 
-from eyes_of_gui.app.views.message_text import EVENT, RX, TX, LogEntry
+from eyes_of_gui.app.model.message_text import EVENT, RX, TX, LogEntry
 from eyes_of_gui.protocol.messages import MessageType
 from eyes_of_gui.recording import RecordingTransport
 

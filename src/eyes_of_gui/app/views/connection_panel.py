@@ -26,7 +26,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.endpoints import running_emulators
+from eyes_of_gui.app.model.endpoints import running_emulators
 from eyes_of_gui.app.startup import DEMO_SCENE
 from eyes_of_gui.app.theme import state_style
 from eyes_of_gui.app.views.elided_label import ElidedLabel

@@ -56,8 +56,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.theme import STATE_COLOURS, state_style
-from eyes_of_gui.app.views.message_text import (
+from eyes_of_gui.app.model.message_text import (
     BAD_TYPE,
     EVENT,
     KIND,
@@ -70,6 +69,8 @@ from eyes_of_gui.app.views.message_text import (
     parse,
     type_names,
 )
+from eyes_of_gui.app.model.snapshot import DisplaySnapshot
+from eyes_of_gui.app.theme import STATE_COLOURS, state_style
 
 LINE_CHARS = 320
 """The lines' column is this many characters wide (a frame's or attitude's line is about 250),
@@ -362,6 +363,10 @@ class ConsolePanel(QWidget):
     @property
     def paused(self) -> bool:
         return self.pause_button.isChecked()
+
+    def show_snapshot(self, _snapshot: DisplaySnapshot) -> None:
+        """The display's tick (its panel reads the snapshot): take a batch, when due."""
+        self.tick()
 
     def tick(self, force: bool = False) -> int:
         """Take what the source has new (the display timer calls this on every tick); returns

@@ -21,9 +21,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.model.command_status import describe_result, result_tooltip
 from eyes_of_gui.app.theme import outcome_style
 from eyes_of_gui.app.views.command_button import CommandButton
-from eyes_of_gui.app.views.command_status import describe_result, result_tooltip
 from eyes_of_gui.protocol.messages import (
     Calibrate,
     Capability,

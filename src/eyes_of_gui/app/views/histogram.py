@@ -15,6 +15,7 @@ import numpy as np
 import pyqtgraph as pg
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 
+from eyes_of_gui.app.model.snapshot import DisplaySnapshot
 from eyes_of_gui.app.views.frame_view import FrameView
 from eyes_of_gui.app.views.live_view import for_live_data
 from eyes_of_gui.app.views.plot_legend import legend_below
@@ -70,6 +71,13 @@ class PixelHistogram(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
         layout.addWidget(self.plot)
+
+    def show_snapshot(self, snapshot: DisplaySnapshot) -> None:
+        """The display's tick (its panel reads the snapshot): redraw when due after a new
+        frame was shown."""
+        if snapshot.new_frame:
+            self.frame_shown()
+        self.tick()
 
     def frame_shown(self, *_: object) -> None:
         """A new frame is on screen: redraw on a coming tick."""

@@ -15,9 +15,9 @@ from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtGui import QWheelEvent
 from PySide6.QtWidgets import QCheckBox, QComboBox, QLabel, QSizePolicy, QSpinBox, QWidget
 
+from eyes_of_gui.app.model.param_table import ParamEntry
 from eyes_of_gui.app.theme import outcome_style
 from eyes_of_gui.app.views.elided_label import ElidedLabel
-from eyes_of_gui.app.views.param_table import ParamEntry
 from eyes_of_gui.protocol.messages import ParamKind
 
 MIN_CHOICE_CHARS = 18

@@ -32,11 +32,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from eyes_of_gui.app.theme import outcome_style, state_style
-from eyes_of_gui.app.views.elided_label import ElidedLabel
-from eyes_of_gui.app.views.param_editors import ParamRow
-from eyes_of_gui.app.views.param_jobs import ParamJobs
-from eyes_of_gui.app.views.param_profile import (
+from eyes_of_gui.app.model.param_jobs import ParamJobs
+from eyes_of_gui.app.model.param_profile import (
     SUFFIX,
     DeviceName,
     Profile,
@@ -45,15 +42,18 @@ from eyes_of_gui.app.views.param_profile import (
     read_profile,
     write_profile,
 )
-from eyes_of_gui.app.views.param_table import (
+from eyes_of_gui.app.model.param_table import (
     DeviceParams,
     ParamEntry,
     PidSteps,
     pid_steps,
     pid_text,
 )
+from eyes_of_gui.app.model.words import counted
+from eyes_of_gui.app.theme import outcome_style, state_style
+from eyes_of_gui.app.views.elided_label import ElidedLabel
+from eyes_of_gui.app.views.param_editors import ParamRow
 from eyes_of_gui.app.views.pid_panel import PidPanel
-from eyes_of_gui.app.words import counted
 from eyes_of_gui.protocol.messages import (
     Axis,
     Capability,

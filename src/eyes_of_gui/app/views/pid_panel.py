@@ -38,8 +38,8 @@ from PySide6.QtWidgets import (
 )
 
 from eyes_of_gui.analysis.step_fit import StepFit, fit_first_order
+from eyes_of_gui.app.model.command_status import describe_result
 from eyes_of_gui.app.theme import outcome_style
-from eyes_of_gui.app.views.command_status import describe_result
 from eyes_of_gui.protocol.messages import (
     PID_LIMITS,
     Attitude,

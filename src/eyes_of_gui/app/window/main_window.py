@@ -15,14 +15,14 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pyqtgraph as pg
 from PySide6.QtCore import QSettings, Qt, QTimer, Slot
 from PySide6.QtGui import QCloseEvent, QResizeEvent, QShowEvent
 from PySide6.QtWidgets import QApplication, QDockWidget, QHBoxLayout, QMainWindow, QWidget
 
-from eyes_of_gui.app.plots.live_plots import LivePlots
-from eyes_of_gui.app.recording.analysis_panel import AnalysisPanel
+from eyes_of_gui.app.model.command_status import command_name, describe_result
 from eyes_of_gui.app.recording.export_control import ExportControl
 from eyes_of_gui.app.recording.recording_control import RecordingControl
 from eyes_of_gui.app.recording.replay_control import ReplayControl, describe_recording
@@ -35,16 +35,9 @@ from eyes_of_gui.app.session.resume import ResumeTracker
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.status_sink import StatusSink
 from eyes_of_gui.app.theme import ThemeManager, style_plot
-from eyes_of_gui.app.views.command_status import command_name, describe_result
-from eyes_of_gui.app.views.connection_panel import ConnectionPanel
-from eyes_of_gui.app.views.console import ConsolePanel
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_tools import FrameTools
 from eyes_of_gui.app.views.frame_view import FrameView
-from eyes_of_gui.app.views.histogram import PixelHistogram, views_pixels
-from eyes_of_gui.app.views.param_panel import ParamPanel
-from eyes_of_gui.app.views.pid_panel import PidPanel
-from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.app.views.scrolling import scrolled
 from eyes_of_gui.app.window import settings as window_settings
 from eyes_of_gui.app.window.about import HelpMenu
@@ -52,6 +45,7 @@ from eyes_of_gui.app.window.actions import MOVE_KEYS, build_menu_bar
 from eyes_of_gui.app.window.key_guard import guard_arrow_keys
 from eyes_of_gui.app.window.link_status import LinkStatus
 from eyes_of_gui.app.window.message_bar import MessageBar
+from eyes_of_gui.app.window.panels import PANELS, SNAPSHOT, Panel, PanelContext
 from eyes_of_gui.app.window.screenshot import ask_screenshot, save_screenshot
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import (
@@ -67,6 +61,16 @@ from eyes_of_gui.protocol.messages import (
 from eyes_of_gui.protocol.transports import url_scheme
 from eyes_of_gui.recording.urlhandler.protocol_replay import SCHEME as REPLAY_SCHEME
 from eyes_of_gui.recording.urlhandler.protocol_replay import parse_replay_url
+
+if TYPE_CHECKING:
+    from eyes_of_gui.app.plots.live_plots import LivePlots
+    from eyes_of_gui.app.recording.analysis_panel import AnalysisPanel
+    from eyes_of_gui.app.views.connection_panel import ConnectionPanel
+    from eyes_of_gui.app.views.console import ConsolePanel
+    from eyes_of_gui.app.views.histogram import PixelHistogram
+    from eyes_of_gui.app.views.param_panel import ParamPanel
+    from eyes_of_gui.app.views.pid_panel import PidPanel
+    from eyes_of_gui.app.views.readout import ReadoutPanel
 
 logger = logging.getLogger(__name__)
 
@@ -96,6 +100,25 @@ class WindowOptions:
 class MainWindow(QMainWindow):
     """The app's window; ``bridge`` owns the link, ``display`` refreshes the widgets."""
 
+    # The registry's panels (window/panels.py), made by ``_make_panels``, with their docks
+    # (``<name>_dock``).
+    connection: ConnectionPanel
+    readout: ReadoutPanel
+    plots: LivePlots
+    pid: PidPanel
+    params: ParamPanel
+    analysis: AnalysisPanel
+    console: ConsolePanel
+    histogram: PixelHistogram
+    connection_dock: QDockWidget
+    readout_dock: QDockWidget
+    plots_dock: QDockWidget
+    pid_dock: QDockWidget
+    params_dock: QDockWidget
+    analysis_dock: QDockWidget
+    console_dock: QDockWidget
+    histogram_dock: QDockWidget
+
     def __init__(
         self,
         options: WindowOptions | None = None,
@@ -117,24 +140,18 @@ class MainWindow(QMainWindow):
         self.left_view = FrameView("left", "Left sensor (1)")
         self.right_view = FrameView("right", "Right sensor (2)")
         self.controls = ControlPanel()
-        self.readout = ReadoutPanel()
-        self.connection = ConnectionPanel()
-        self.plots = LivePlots()
-        self.pid = PidPanel(is_tracking=self._device_tracks)
-        self.params = ParamPanel(pid_panel=self.pid)
-        self.analysis = AnalysisPanel()
-        self.console = ConsolePanel(self.bridge.message_log)
-        self.histogram = PixelHistogram(views_pixels(self.left_view, self.right_view))
+        self.setStatusBar(MessageBar(self))
+        self.status = StatusSink(self.statusBar(), self)
+        self.panels = self._make_panels(PANELS)
+        """Every panel of the registry by name (also the window's attributes of that name)."""
         self.display = DisplayController(
             store=self.bridge.store, left=self.left_view, right=self.right_view,
             readout=self.readout, plots=self.plots, controls=self.controls, pid=self.pid,
             link_stats=self.bridge.stats, drops_mark=lambda: self.bridge.drops_mark,
             rate_hz=self.options.display_rate_hz, parent=self,
         )
-        self.setStatusBar(MessageBar(self))
         self.queue = CommandQueue(self._send_queued)
         self.sender = CommandSender(self.bridge.send)
-        self.status = StatusSink(self.statusBar(), self)
         self.link_status = LinkStatus(self.bridge, self.connection, self.status,
                                       self.setWindowTitle, parent=self)
         self.help = HelpMenu(self, self.link_status.firmware_text,
@@ -188,35 +205,50 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(central)
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.replay.bar)
 
-        top, right = Qt.DockWidgetArea.TopDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea
-        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
-        self.connection_dock = self._dock("connectionDock", "Connection", self.connection, top)
-        self.readout_dock = self._dock("readoutDock", "Readout (8)", self.readout, right)
-        self.plots_dock = self._dock("plotsDock", "Live plots", self.plots, bottom)
-        # Panels taller than a small screen leaves them scroll (views/scrolling.py).
-        self.pid_dock = self._dock("pidDock", "PID", scrolled(self.pid), bottom)
-        # The parameters' table scrolls itself: no scroll area around it (nested scroll bars
-        # left one row in sight at 1024x600).
-        self.params_dock = self._dock("paramsDock", "Device parameters", self.params, bottom)
-        self.analysis_dock = self._dock("analysisDock", "Analysis", self.analysis, bottom)
-        self.docks = (self.connection_dock, self.readout_dock, self.plots_dock, self.pid_dock,
-                      self.params_dock)
-        """The panels View lists; the Analysis tab is there in replay mode only."""
-        self.tabifyDockWidget(self.plots_dock, self.pid_dock)
-        self.tabifyDockWidget(self.plots_dock, self.params_dock)
-        self.tabifyDockWidget(self.plots_dock, self.analysis_dock)
-        self.console_dock = self._dock("consoleDock", "Console", self.console, bottom)
-        self.docks += (self.console_dock,)
-        self.tabifyDockWidget(self.plots_dock, self.console_dock)
-        self.histogram_dock = self._dock("histogramDock", "Histogram", self.histogram, bottom)
-        self.docks += (self.histogram_dock,)
-        self.tabifyDockWidget(self.plots_dock, self.histogram_dock)
-        self.analysis_dock.setVisible(False)
+        self._place_panels(PANELS)
         self.plots_dock.raise_()
         # The readout runs the full height on the right; the plots get the width beside it.
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
         self.setCorner(Qt.Corner.TopRightCorner, Qt.DockWidgetArea.TopDockWidgetArea)
         self._default_state = self.saveState(window_settings.SETTINGS_VERSION)
+
+    def _make_panels(self, panels: tuple[Panel, ...]) -> dict[str, QWidget]:
+        """Make every panel of the registry, in its order (a panel may use one made before);
+        each is the window's attribute of its name."""
+        context = PanelContext(self.bridge, self.settings, self.status, self.left_view,
+                               self.right_view, self._device_tracks, {})
+        for panel in panels:
+            widget = panel.make(context)
+            context.made[panel.name] = widget
+            setattr(self, panel.name, widget)
+        return context.made
+
+    def _place_panels(self, panels: tuple[Panel, ...]) -> None:
+        """A dock for each panel (``<name>Dock``, the window's ``<name>_dock``), tabbed as the
+        registry says; ``docks`` are those the View menu lists."""
+        docks: list[QDockWidget] = []
+        self.replay_docks: list[QDockWidget] = []
+        """The docks shown in replay mode only (the Analysis tab)."""
+        for panel in panels:
+            widget = self.panels[panel.name]
+            # Panels taller than a small screen leaves them scroll (views/scrolling.py).
+            content = scrolled(widget) if panel.scrolls else widget
+            dock = self._dock(f"{panel.name}Dock", panel.title, content, panel.area)
+            setattr(self, f"{panel.name}_dock", dock)
+            if panel.tab_with is not None:
+                self.tabifyDockWidget(getattr(self, f"{panel.tab_with}_dock"), dock)
+            if panel.replay_only:
+                dock.setVisible(False)
+                self.replay_docks.append(dock)
+            else:
+                docks.append(dock)
+        self.docks = tuple(docks)
+
+    def _connect_panels(self, panels: tuple[Panel, ...]) -> None:
+        """The panels that read the display's snapshot get it after every tick."""
+        for panel in panels:
+            if panel.reads == SNAPSHOT:
+                self.display.snapshot_ready.connect(self.panels[panel.name].show_snapshot)
 
     def _dock(self, name: str, title: str, widget: QWidget, area: Qt.DockWidgetArea) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -269,9 +301,7 @@ class MainWindow(QMainWindow):
             changed.connect(self._update_file_actions)
         self.display.timer.timeout.connect(self.recording.tick)
         self.display.timer.timeout.connect(self.replay.tick)
-        self.display.timer.timeout.connect(self.console.tick)  # a batch, while it is shown
-        self.display.timer.timeout.connect(self.histogram.tick)
-        self.display.frame_shown.connect(self.histogram.frame_shown)
+        self._connect_panels(PANELS)
         note_link_events(bridge)
 
     # ------------------------------------------------------------------ view settings
@@ -311,7 +341,8 @@ class MainWindow(QMainWindow):
         self.restoreState(self._default_state, window_settings.SETTINGS_VERSION)
         for dock in self.docks:
             dock.setVisible(True)
-        self.analysis_dock.setVisible(self.replay.active)
+        for dock in self.replay_docks:
+            dock.setVisible(self.replay.active)
         self.plots_dock.raise_()
         self._default_dock_sizes()
 
@@ -466,7 +497,8 @@ class MainWindow(QMainWindow):
         self._move_keys(False)  # the arrow keys step the replay's frames now
         self.link_status.replaying(path)
         self.analysis.set_recording(path)
-        self.analysis_dock.setVisible(True)
+        for dock in self.replay_docks:
+            dock.setVisible(True)
         self._update_file_actions()
 
     def _on_replay_started(self, info: ConnectionInfo) -> None:
@@ -481,7 +513,8 @@ class MainWindow(QMainWindow):
         self._move_keys(True)
         self.link_status.replay_left()
         self.analysis.set_recording(None)
-        self.analysis_dock.setVisible(False)
+        for dock in self.replay_docks:
+            dock.setVisible(False)
         self._update_file_actions()
 
     def _update_file_actions(self, *_: object) -> None:

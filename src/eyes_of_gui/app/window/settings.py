@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from PySide6.QtCore import QByteArray, QSettings, Qt
+from PySide6.QtCore import QByteArray, QSettings, QSize, Qt
 from PySide6.QtGui import QAction, QGuiApplication, QScreen
 
 from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S, LivePlots
@@ -67,6 +67,8 @@ class Remembered(Protocol):
     def move(self, x: int, y: int) -> None: ...
 
     def screen(self) -> QScreen: ...
+
+    def minimumSizeHint(self) -> QSize: ...  # noqa: N802
 
     def windowState(self) -> Qt.WindowState: ...  # noqa: N802
 
@@ -154,10 +156,14 @@ def fit_first_launch(window: Remembered) -> None:
         window.resize(width, height)
         return
     room = screen.availableGeometry()
-    if width + FRAME_ALLOWANCE[0] <= room.width() and height + FRAME_ALLOWANCE[1] <= room.height():
+    least = window.minimumSizeHint()
+    fits = (width + FRAME_ALLOWANCE[0] <= room.width()
+            and height + FRAME_ALLOWANCE[1] <= room.height())
+    if fits or least.width() > room.width() or least.height() > room.height():
+        # (A screen smaller than the window's minimum can't show it whole either way.)
         window.resize(width, height)
-        window.move(room.left() + (room.width() - width - FRAME_ALLOWANCE[0]) // 2,
-                    room.top() + (room.height() - height - FRAME_ALLOWANCE[1]) // 2)
+        window.move(room.left() + max(room.width() - width - FRAME_ALLOWANCE[0], 0) // 2,
+                    room.top() + max(room.height() - height - FRAME_ALLOWANCE[1], 0) // 2)
         return
     window.resize(min(width, room.width() - FRAME_ALLOWANCE[0]),
                   min(height, room.height() - FRAME_ALLOWANCE[1]))

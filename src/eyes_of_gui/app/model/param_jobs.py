@@ -16,10 +16,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from eyes_of_gui.app.views.command_batch import CommandBatch
-from eyes_of_gui.app.views.command_status import describe_result
-from eyes_of_gui.app.views.param_table import DeviceParams, ParamEntry
-from eyes_of_gui.app.words import counted
+from eyes_of_gui.app.model.command_batch import CommandBatch
+from eyes_of_gui.app.model.command_status import describe_result
+from eyes_of_gui.app.model.param_table import DeviceParams, ParamEntry
+from eyes_of_gui.app.model.words import counted
 from eyes_of_gui.protocol.messages import (
     PARAMS,
     Axis,

@@ -23,7 +23,7 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from eyes_of_gui.app.views.param_table import (
+from eyes_of_gui.app.model.param_table import (
     DeviceParams,
     PidSteps,
     pid_in_range,
