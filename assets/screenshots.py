@@ -43,6 +43,7 @@ def shoot(size: tuple[int, int], out: Path, settings_dir: str) -> Path:
                          QSettings.Format.IniFormat)
     url = emulator_url("walker", "paper")
     window = MainWindow(WindowOptions(StartTarget(url, "screenshot", True)), settings=settings)
+    window.setWindowState(Qt.WindowState.WindowNoState)  # this size, not the first launch's
     window.resize(width, height)
     window.show()
     _run_for(0.5)

@@ -71,6 +71,7 @@ from eyes_of_gui.app.model.message_text import (
 )
 from eyes_of_gui.app.model.snapshot import DisplaySnapshot
 from eyes_of_gui.app.theme import STATE_COLOURS, state_style
+from eyes_of_gui.app.views.button_bar import button_bar
 
 LINE_CHARS = 320
 """The lines' column is this many characters wide (a frame's or attitude's line is about 250),
@@ -253,11 +254,10 @@ class ConsolePanel(QWidget):
 
         bar = QHBoxLayout()
         bar.setContentsMargins(0, 0, 0, 0)
-        for widget in (self.types_button, self.search_edit, self.regex_check,
-                       self.pause_button, self.copy_button, self.copy_all_button,
-                       self.save_button, self.clear_button):
-            bar.addWidget(widget)
-        bar.addStretch(1)
+        bar.addWidget(button_bar(
+            "consoleBar", (self.types_button, self.search_edit, self.regex_check),
+            (self.pause_button, self.copy_button, self.copy_all_button, self.save_button,
+             self.clear_button)), stretch=1)
         bar.addWidget(self.count_label)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)

@@ -51,6 +51,7 @@ from eyes_of_gui.app.model.param_table import (
 )
 from eyes_of_gui.app.model.words import counted
 from eyes_of_gui.app.theme import outcome_style, state_style
+from eyes_of_gui.app.views.button_bar import button_bar
 from eyes_of_gui.app.views.elided_label import ElidedLabel
 from eyes_of_gui.app.views.param_editors import ParamRow
 from eyes_of_gui.app.views.pid_panel import PidPanel
@@ -135,16 +136,13 @@ class ParamPanel(QWidget):
         self._storage_buttons = (self.store_button, self.defaults_button, self.load_flash_button)
         self._base_tips = {b: b.toolTip() for b in self._storage_buttons}
 
-        device_row = QHBoxLayout()
-        for button in (self.read_button, self.write_button, self.store_button,
-                       self.defaults_button, self.undo_defaults_button,
-                       self.load_flash_button):
-            device_row.addWidget(button)
-        device_row.addStretch(1)
-        file_row = QHBoxLayout()
-        for button in (self.save_profile_button, self.load_profile_button,
-                       self.compare_button, self.pid_button):
-            file_row.addWidget(button)
+        # One row: the device's buttons, then the files'; those that don't fit behind "»".
+        buttons = button_bar(
+            "paramButtonBar",
+            (self.read_button, self.write_button, self.store_button, self.defaults_button,
+             self.undo_defaults_button, self.load_flash_button),
+            (self.save_profile_button, self.load_profile_button, self.compare_button,
+             self.pid_button))
 
         self._grid_host = QWidget(objectName="paramGrid")
         self._grid = QGridLayout(self._grid_host)
@@ -166,16 +164,17 @@ class ParamPanel(QWidget):
         self.pid_label = ElidedLabel("", objectName="paramPidLabel", sizePolicy=_IGNORED,
                                      toolTip="The PID gains in force on the device, as last "
                                              "read; edited in the PID panel")
-        file_row.addWidget(self.pid_label, stretch=1)
         self.status_label = ElidedLabel("", objectName="paramStatusLabel", sizePolicy=_IGNORED)
 
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
+        lines = QHBoxLayout()
+        lines.addWidget(self.status_label, stretch=1)
+        lines.addWidget(self.pid_label, stretch=1)
         layout.addWidget(self.source_label)
-        layout.addLayout(device_row)
-        layout.addLayout(file_row)
+        layout.addWidget(buttons)
         layout.addWidget(self.scroll, stretch=1)
-        layout.addWidget(self.status_label)
+        layout.addLayout(lines)
 
         self.read_button.clicked.connect(self.read_all)
         self.write_button.clicked.connect(self.write_changed)
