@@ -9,9 +9,7 @@ from eyes_of_gui.app.model.telemetry import TelemetryStore
 from eyes_of_gui.app.plots.live_plots import LivePlots
 from eyes_of_gui.app.session import display as display_module
 from eyes_of_gui.app.session.display import DisplayController
-from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_view import FrameView
-from eyes_of_gui.app.views.pid_panel import PidPanel
 from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.messages import (
@@ -73,12 +71,11 @@ def clock():
 def display(qtbot, clock):
     left, right = FrameView("left", "Left"), FrameView("right", "Right")
     readout, plots = ReadoutPanel(), LivePlots()
-    controls, pid = ControlPanel(), PidPanel()
-    for widget in (left, right, readout, plots, controls, pid):
+    for widget in (left, right, readout, plots):
         qtbot.addWidget(widget)
     controller = DisplayController(
         store=TelemetryStore(clock=clock), left=left, right=right, readout=readout,
-        plots=plots, controls=controls, pid=pid, link_stats=lambda: None, clock_s=clock,
+        plots=plots, link_stats=lambda: None, clock_s=clock,
     )
     yield controller
     controller.stop()

@@ -68,8 +68,8 @@ def test_the_registry_makes_every_dock_the_window_had():
     names = [panel.name for panel in panels.PANELS]
     assert names == ["connection", "readout", "plots", "pid", "params", "analysis", "console",
                      "histogram"]
-    assert [p.name for p in panels.PANELS if p.reads == panels.SNAPSHOT] == ["console",
-                                                                            "histogram"]
+    assert [p.name for p in panels.PANELS if p.reads == panels.SNAPSHOT] == [
+        "pid", "console", "histogram"]
 
 
 def test_the_apps_model_imports_no_qt():

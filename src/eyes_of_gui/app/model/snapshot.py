@@ -28,6 +28,9 @@ class DisplaySnapshot:
     """The FLOW reports and ATTITUDE samples that came since the previous tick, oldest first."""
     status: Status | None
     """The device's newest STATUS."""
+    status_new: bool
+    """``status`` came in this tick (a panel that mirrors it follows new ones only, not a
+    button the user just toggled)."""
     stale: frozenset[str]
     """The readout groups whose values are no longer true (``views.readout.FIELD_GROUPS``)."""
     link_open: bool

@@ -21,10 +21,8 @@ from PySide6.QtCore import QObject, Qt, QTimer, Signal
 from eyes_of_gui.app.model.snapshot import DisplaySnapshot
 from eyes_of_gui.app.model.telemetry import DeviceClock, Drained, RateMeter, TelemetryStore
 from eyes_of_gui.app.plots.live_plots import LivePlots
-from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.flow_verdict import invalid_reason
 from eyes_of_gui.app.views.frame_view import FrameView
-from eyes_of_gui.app.views.pid_panel import PidPanel
 from eyes_of_gui.app.views.readout import FIELD_GROUPS, LinkFigures, ReadoutPanel
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.link import LinkStats
@@ -89,8 +87,6 @@ class DisplayController(QObject):
         right: FrameView,
         readout: ReadoutPanel,
         plots: LivePlots,
-        controls: ControlPanel,
-        pid: PidPanel,
         link_stats: Callable[[], LinkStats | None],
         drops_mark: Callable[[], int] = lambda: 0,
         rate_hz: float = DEFAULT_DISPLAY_RATE_HZ,
@@ -104,7 +100,6 @@ class DisplayController(QObject):
         self.store = store
         self.left, self.right = left, right
         self.readout, self.plots = readout, plots
-        self.controls, self.pid = controls, pid
         self._link_stats = link_stats
         self._drops_mark = drops_mark
         self.metrics = DisplayMetrics()
@@ -252,7 +247,6 @@ class DisplayController(QObject):
             self._last_attitude_s = now_s
             self._pending_attitude = drained.attitudes[-1]
             self.plots.add_attitudes(drained.attitudes)
-        self.pid.add_attitudes(drained.attitudes)
         # Numbers and plots change in a frame's tick (at most 10 times a second), so they belong
         # to the frame shown and the window repaints once for all; a frame's numbers held back
         # by that limit, or its late FLOW report, on the next tick; without frames, on the timer.
@@ -271,7 +265,8 @@ class DisplayController(QObject):
         self.snapshot_ready.emit(DisplaySnapshot(
             now_s=now_s, frame=self._last_frame, new_frame=drained.frame is not None,
             flows=tuple(f.report for f in drained.flows), attitudes=tuple(drained.attitudes),
-            status=self._status, stale=frozenset(self.stale_groups(now_s)),
+            status=self._status, status_new=drained.status is not None,
+            stale=frozenset(self.stale_groups(now_s)),
             link_open=self._link_open))
 
     # -- pieces --------------------------------------------------------------------------------
@@ -291,8 +286,6 @@ class DisplayController(QObject):
     def _show_status(self, status: Status) -> None:
         self._status = status
         self._pending_status = status
-        self.controls.set_tracking_state(bool(status.flags & StatusFlags.TRACKING_ON))
-        self.controls.set_running_state(bool(status.flags & StatusFlags.RUNNING))
         if not status.flags & StatusFlags.FLOW_ON and self._vectors_shown:
             self._clear_vectors()
 

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
 )
 
 from eyes_of_gui.app.model.command_status import describe_result, result_tooltip
+from eyes_of_gui.app.model.snapshot import DisplaySnapshot
 from eyes_of_gui.app.theme import outcome_style
 from eyes_of_gui.app.views.command_button import CommandButton
 from eyes_of_gui.protocol.messages import (
@@ -33,6 +34,7 @@ from eyes_of_gui.protocol.messages import (
     SetReference,
     SetTracking,
     Start,
+    StatusFlags,
     Stop,
 )
 
@@ -218,6 +220,13 @@ class ControlPanel(QWidget):
         self._can_roll = bool(capabilities & Capability.ROLL_MOVE)
         for direction in ROLL_DIRECTIONS:
             self.direction_buttons[direction].setVisible(self._can_roll)
+
+    def show_snapshot(self, snapshot: DisplaySnapshot) -> None:
+        """Follow the device's STATUS, when a new one came (the display's tick)."""
+        status = snapshot.status
+        if snapshot.status_new and status is not None:
+            self.set_tracking_state(bool(status.flags & StatusFlags.TRACKING_ON))
+            self.set_running_state(bool(status.flags & StatusFlags.RUNNING))
 
     def set_tracking_state(self, enabled: bool) -> None:
         """Mirror the device's tracking flag without sending anything."""

@@ -39,6 +39,7 @@ from PySide6.QtWidgets import (
 
 from eyes_of_gui.analysis.step_fit import StepFit, fit_first_order
 from eyes_of_gui.app.model.command_status import describe_result
+from eyes_of_gui.app.model.snapshot import DisplaySnapshot
 from eyes_of_gui.app.theme import outcome_style
 from eyes_of_gui.protocol.messages import (
     PID_LIMITS,
@@ -321,6 +322,10 @@ class PidPanel(QWidget):
         self._step_command = Move(int(self._step_directions[self._step_axis]),
                                   round(self.step_size_spin.value() * 100))
         self.command_requested.emit(self._step_command)
+
+    def show_snapshot(self, snapshot: DisplaySnapshot) -> None:
+        """The attitude samples of the display's tick (the step test records them)."""
+        self.add_attitudes(list(snapshot.attitudes))
 
     def add_attitudes(self, attitudes: list[Attitude]) -> None:
         """Feed every attitude sample (called each display tick)."""

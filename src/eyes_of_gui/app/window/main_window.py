@@ -146,7 +146,7 @@ class MainWindow(QMainWindow):
         """Every panel of the registry by name (also the window's attributes of that name)."""
         self.display = DisplayController(
             store=self.bridge.store, left=self.left_view, right=self.right_view,
-            readout=self.readout, plots=self.plots, controls=self.controls, pid=self.pid,
+            readout=self.readout, plots=self.plots,
             link_stats=self.bridge.stats, drops_mark=lambda: self.bridge.drops_mark,
             rate_hz=self.options.display_rate_hz, parent=self,
         )
@@ -302,6 +302,7 @@ class MainWindow(QMainWindow):
         self.display.timer.timeout.connect(self.recording.tick)
         self.display.timer.timeout.connect(self.replay.tick)
         self._connect_panels(PANELS)
+        self.display.snapshot_ready.connect(self.controls.show_snapshot)
         note_link_events(bridge)
 
     # ------------------------------------------------------------------ view settings

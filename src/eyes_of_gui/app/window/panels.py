@@ -80,7 +80,7 @@ PANELS: tuple[Panel, ...] = (
     Panel("readout", "Readout (8)", RIGHT, lambda c: ReadoutPanel()),
     Panel("plots", "Live plots", BOTTOM, lambda c: LivePlots()),
     Panel("pid", "PID", BOTTOM, lambda c: PidPanel(is_tracking=c.is_tracking),
-          tab_with="plots", scrolls=True),
+          reads=SNAPSHOT, tab_with="plots", scrolls=True),
     Panel("params", "Device parameters", BOTTOM, lambda c: ParamPanel(pid_panel=_pid(c)),
           tab_with="plots"),
     Panel("analysis", "Analysis", BOTTOM, lambda c: AnalysisPanel(), tab_with="plots",
