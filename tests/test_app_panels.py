@@ -82,3 +82,19 @@ def test_the_apps_model_imports_no_qt():
             "('PySide6', 'shiboken6', 'pyqtgraph')]\n"
             "assert not bad, bad\n")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+
+
+def test_what_is_stale_is_worked_out_without_qt():
+    from eyes_of_gui.app.model.freshness import FLOW_STALE_S, GROUPS, Freshness
+    from eyes_of_gui.app.views.readout import FIELD_GROUPS
+    from eyes_of_gui.protocol.messages import Status, StatusFlags
+
+    assert tuple(FIELD_GROUPS) == GROUPS
+    fresh = Freshness(frame_s=10.0, flow_s=10.0, attitude_s=10.0)
+    assert fresh.stale_groups(10.5) == set()
+    assert fresh.stale_groups(10.0 + FLOW_STALE_S + 0.1) == {"frame", "flow", "attitude"}
+    fresh.status = Status(1, 1, int(StatusFlags.RUNNING), 0, 5, 0, 0, 211_300)
+    assert fresh.stale_groups(10.5) == {"flow"}  # running, flow off
+    assert fresh.device_fps() == 1e6 / 211_300
+    fresh.link_open = False
+    assert fresh.stale_groups(10.5) == set(GROUPS) and fresh.device_fps() is None

@@ -18,12 +18,13 @@ from dataclasses import dataclass
 
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 
+from eyes_of_gui.app.model.freshness import FLOW_STALE_S, FRAMES_STOPPED_S, Freshness
 from eyes_of_gui.app.model.snapshot import DisplaySnapshot
 from eyes_of_gui.app.model.telemetry import DeviceClock, Drained, RateMeter, TelemetryStore
 from eyes_of_gui.app.plots.live_plots import LivePlots
 from eyes_of_gui.app.views.flow_verdict import invalid_reason
 from eyes_of_gui.app.views.frame_view import FrameView
-from eyes_of_gui.app.views.readout import FIELD_GROUPS, LinkFigures, ReadoutPanel
+from eyes_of_gui.app.views.readout import LinkFigures, ReadoutPanel
 from eyes_of_gui.protocol.framing import DecoderStats
 from eyes_of_gui.protocol.link import LinkStats
 from eyes_of_gui.protocol.messages import (
@@ -45,14 +46,7 @@ numbers are unreadable, and every repaint of the window costs the same whatever 
 FLOW_WAIT_S = 0.010
 """How long a new frame may wait for its FLOW report, so image and arrows change in one repaint
 (the emulator's follows 2-3 ms after the frame); a later report gets a refresh of its own."""
-FRAMES_STOPPED_S = 1.0
-"""With no frame for this long, numbers and plots change on the 10 Hz timer alone."""
 FIGURES_PERIOD_S = 0.5
-FLOW_STALE_S = 2.0
-"""Arrows older than this (no new FLOW report) are taken down rather than left frozen, and the
-flow numbers greyed."""
-ATTITUDE_STALE_S = 1.0
-"""Attitude angles older than this (the IMU stream is off or the link quiet) are greyed."""
 
 
 @dataclass
@@ -106,14 +100,11 @@ class DisplayController(QObject):
         self.clock = DeviceClock()
         self._rx_meter = RateMeter()
         self._display_meter = RateMeter()
-        self._status: Status | None = None
+        self.fresh = Freshness()
+        """The STATUS and when each stream last came: what is stale (``model/freshness``)."""
         self._last_frame: StereoFrame | None = None
-        self._last_flow_s: float | None = None
-        self._last_attitude_s: float | None = None
         self._latency_due = False
         """A frame was shown since the latency was last written."""
-        self._link_open = True
-        self._live = True
         self._vectors_shown = False
         self._figures_due_s = 0.0
         self._readout_due_s = 0.0
@@ -124,7 +115,6 @@ class DisplayController(QObject):
         self._bytes_mark: tuple[float, int] | None = None
         self._min_interval_s = 1.0 / min(rate_hz, DEFAULT_DISPLAY_RATE_HZ)
         self._last_tick_s = 0.0
-        self._last_frame_s: float | None = None
         self._last_frame_wall_s: float | None = None
         """Wall-clock time the frame on screen was shown, for "stale: last frame at"."""
         self._running = False
@@ -171,15 +161,13 @@ class DisplayController(QObject):
         self.clock.reset()
         self._rx_meter.reset()
         self._display_meter.reset()
-        self._status = None
+        self.fresh.reset(live=live)
         self._last_frame = None
-        self._last_flow_s = self._last_attitude_s = self._last_frame_s = None
         self._last_frame_wall_s = None
         self._pending_flow = self._pending_attitude = None
         self._pending_status = self._pending_squal = None
         self._bytes_mark = None
         self._latency_due = False
-        self._link_open, self._live = True, live
         m = self.metrics
         m.last_frame_id = m.last_display_delay_s = m.last_latency_s = None
 
@@ -187,7 +175,7 @@ class DisplayController(QObject):
         """The link closed or was lost: every value it gave is greyed at once (and what it had
         delivered but was not shown yet is shown greyed), the arrows go, the rates drop to
         zero."""
-        self._link_open = False
+        self.fresh.link_open = False
         self._rx_meter.reset()
         self._display_meter.reset()
         if self._vectors_shown:
@@ -209,7 +197,7 @@ class DisplayController(QObject):
 
     @property
     def status(self) -> Status | None:
-        return self._status
+        return self.fresh.status
 
     @property
     def last_frame(self) -> StereoFrame | None:
@@ -226,7 +214,7 @@ class DisplayController(QObject):
             self._show_status(drained.status)
         if drained.frame is not None:
             self._show_frame(drained)
-            self._last_frame_s = now_s
+            self.fresh.frame_s = now_s
             self._last_frame_wall_s = time.time()
         if drained.frames_received:
             self._rx_meter.add(now_s, drained.frames_received)
@@ -235,23 +223,23 @@ class DisplayController(QObject):
             for timed in drained.flows[-4:]:
                 self.clock.observe(timed.report.t_us, timed.t_rx_s)
             self._show_flow(drained.flows[-1].report)
-            self._last_flow_s = now_s
+            self.fresh.flow_s = now_s
             self.plots.add_flows([f.report for f in drained.flows])
         elif (
             self._vectors_shown
-            and self._last_flow_s is not None
-            and now_s - self._last_flow_s > FLOW_STALE_S
+            and self.fresh.flow_s is not None
+            and now_s - self.fresh.flow_s > FLOW_STALE_S
         ):
             self._clear_vectors()
         if drained.attitudes:
-            self._last_attitude_s = now_s
+            self.fresh.attitude_s = now_s
             self._pending_attitude = drained.attitudes[-1]
             self.plots.add_attitudes(drained.attitudes)
         # Numbers and plots change in a frame's tick (at most 10 times a second), so they belong
         # to the frame shown and the window repaints once for all; a frame's numbers held back
         # by that limit, or its late FLOW report, on the next tick; without frames, on the timer.
-        frames_stopped = (self._last_frame_s is None
-                          or now_s - self._last_frame_s > FRAMES_STOPPED_S)
+        frames_stopped = (self.fresh.frame_s is None
+                          or now_s - self.fresh.frame_s > FRAMES_STOPPED_S)
         frame_numbers_wait = self._pending_squal is not None or self._pending_flow is not None
         if force or (now_s >= self._readout_due_s
                      and (drained.frame is not None or frames_stopped or frame_numbers_wait)):
@@ -265,9 +253,9 @@ class DisplayController(QObject):
         self.snapshot_ready.emit(DisplaySnapshot(
             now_s=now_s, frame=self._last_frame, new_frame=drained.frame is not None,
             flows=tuple(f.report for f in drained.flows), attitudes=tuple(drained.attitudes),
-            status=self._status, status_new=drained.status is not None,
+            status=self.fresh.status, status_new=drained.status is not None,
             stale=frozenset(self.stale_groups(now_s)),
-            link_open=self._link_open))
+            link_open=self.fresh.link_open))
 
     # -- pieces --------------------------------------------------------------------------------
 
@@ -284,7 +272,7 @@ class DisplayController(QObject):
         self._pending_status = self._pending_squal = None
 
     def _show_status(self, status: Status) -> None:
-        self._status = status
+        self.fresh.status = status
         self._pending_status = status
         if not status.flags & StatusFlags.FLOW_ON and self._vectors_shown:
             self._clear_vectors()
@@ -312,8 +300,9 @@ class DisplayController(QObject):
         self.frame_shown.emit(frame.frame_id)
 
     def _flow_on(self, report: FlowReport) -> bool:
-        if self._status is not None:
-            return bool(self._status.flags & StatusFlags.FLOW_ON)
+        status = self.fresh.status
+        if status is not None:
+            return bool(status.flags & StatusFlags.FLOW_ON)
         return bool(report.valid_flags & FlowValid.REFERENCE_SET)
 
     def _show_flow(self, report: FlowReport) -> None:
@@ -345,13 +334,13 @@ class DisplayController(QObject):
         """Rates, latency and link figures; then grey what is no longer true."""
         self.metrics.figures += 1
         self.readout.show_rates(
-            self._device_fps(), self._rx_meter.rate(now_s), self._display_meter.rate(now_s)
+            self.fresh.device_fps(), self._rx_meter.rate(now_s), self._display_meter.rate(now_s)
         )
         if self._latency_due:
             self._latency_due = False
             self.readout.show_latency(self.metrics.last_latency_s,
                                       self.metrics.last_display_delay_s)
-        stats = self._link_stats() if self._link_open else None
+        stats = self._link_stats() if self.fresh.link_open else None
         if stats is not None:
             self._show_link(stats, now_s)
         self._show_stale(self.stale_groups(now_s))
@@ -365,14 +354,6 @@ class DisplayController(QObject):
         self.left.set_stale(since)
         self.right.set_stale(since)
 
-    def _device_fps(self) -> float | None:
-        """The frame rate the device says it runs at, while it runs (None: it doesn't)."""
-        status = self._status
-        if (not self._link_open or status is None or not status.frame_period_us
-                or not status.flags & StatusFlags.RUNNING):
-            return None
-        return 1e6 / status.frame_period_us
-
     def _show_link(self, stats: LinkStats, now_s: float) -> None:
         decoder = stats.decoder
         bytes_per_s = 0.0
@@ -384,25 +365,8 @@ class DisplayController(QObject):
         self.readout.show_link(link_figures(decoder, bytes_per_s, self._drops_mark()))
 
     def stale_groups(self, now_s: float) -> set[str]:
-        """The readout groups (``FIELD_GROUPS``) whose values are no longer true: all of them
-        once the link ended; frames and flow of a device that says it stopped, flow when it
-        says flow is off; live, also what has not come for a while (a paused replay's numbers
-        are those of the frame it shows, however old)."""
-        if not self._link_open:
-            return set(FIELD_GROUPS)
-        stale: set[str] = set()
-        status = self._status
-        if status is not None and not status.flags & StatusFlags.RUNNING:
-            stale |= {"frame", "flow"}
-        elif status is not None and not status.flags & StatusFlags.FLOW_ON:
-            stale.add("flow")
-        if self._live:
-            for group, last_s, limit_s in (("frame", self._last_frame_s, FRAMES_STOPPED_S),
-                                           ("flow", self._last_flow_s, FLOW_STALE_S),
-                                           ("attitude", self._last_attitude_s, ATTITUDE_STALE_S)):
-                if last_s is None or now_s - last_s > limit_s:
-                    stale.add(group)
-        return stale
+        """The readout groups whose values are no longer true (``Freshness.stale_groups``)."""
+        return self.fresh.stale_groups(now_s)
 
 
 def link_figures(decoder: DecoderStats, bytes_per_s: float, drops_mark: int = 0) -> LinkFigures:
