@@ -135,7 +135,8 @@ def test_the_parameters_tab_shows_rows_of_its_table_at_1024x600(qtbot, window):
     while parent is not None:
         assert not isinstance(parent, QScrollArea), "the panel is inside a scroll area"
         parent = parent.parentWidget()
-    assert _rows_in_sight(panel) >= 2
+    # (The window manager's maximised size may come after the window shows, under load.)
+    qtbot.waitUntil(lambda: _rows_in_sight(panel) >= 2, timeout=WAIT_MS)
 
 
 def _shown_whole(widget, within) -> bool:
