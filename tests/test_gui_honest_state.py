@@ -99,6 +99,11 @@ def test_a_new_connection_starts_with_no_curve_outcome_or_line_of_the_one_before
     assert not window.controls.tracking_button.isChecked()
     assert window.controls.tracking_button.outcome == ""
     assert "ACK" not in window.controls.tracking_button.toolTip()
+    # Neither Start nor Stop says it is in force before a new device's STATUS.
+    with qtbot.waitSignal(window.bridge.connected, timeout=WAIT_MS):
+        window.connect_to(FLOWING, window.connection.baudrate())
+        assert not window.controls.start_button.font().bold()
+        assert not window.controls.stop_button.font().bold()
 
 
 def test_frames_say_they_are_stale_after_stop_and_disconnect(qtbot, window):

@@ -213,7 +213,7 @@ class ControlPanel(QWidget):
         self.command_status_label.setText(NO_COMMAND)
         self.command_status_label.setStyleSheet("")
         self.set_tracking_state(False)
-        self.set_running_state(False)
+        self.set_running_state(None)
 
     def set_capabilities(self, capabilities: int) -> None:
         """Show what the connected device can do: roll CW / CCW with ``ROLL_MOVE``."""
@@ -241,9 +241,10 @@ class ControlPanel(QWidget):
         if self.tracking_button.text() != text:
             self.tracking_button.setText(text)
 
-    def set_running_state(self, running: bool) -> None:
-        """Show which of Start / Stop is in force (both stay usable)."""
-        for button, active in ((self.start_button, running), (self.stop_button, not running)):
+    def set_running_state(self, running: bool | None) -> None:
+        """Show which of Start / Stop is in force (both stay usable); None: not known yet."""
+        for button, active in ((self.start_button, running is True),
+                               (self.stop_button, running is False)):
             font = button.font()
             if font.bold() != active:
                 font.setBold(active)
