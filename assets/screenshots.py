@@ -22,8 +22,8 @@ from PySide6.QtGui import QGuiApplication
 from PySide6.QtWidgets import QApplication
 
 import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
+from eyes_of_gui.app.model.message_text import type_names
 from eyes_of_gui.app.startup import StartTarget
-from eyes_of_gui.app.views.message_text import type_names
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.sim.config import emulator_url
 
@@ -43,6 +43,7 @@ def shoot(size: tuple[int, int], out: Path, settings_dir: str) -> Path:
                          QSettings.Format.IniFormat)
     url = emulator_url("walker", "paper")
     window = MainWindow(WindowOptions(StartTarget(url, "screenshot", True)), settings=settings)
+    window.setWindowState(Qt.WindowState.WindowNoState)  # this size, not the first launch's
     window.resize(width, height)
     window.show()
     _run_for(0.5)

@@ -12,13 +12,15 @@ from __future__ import annotations
 
 import logging
 import time
+from pathlib import Path
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QColor, QResizeEvent
+from PySide6.QtCore import QEvent, QObject, Qt, Signal
+from PySide6.QtGui import QColor, QFont, QFontMetrics, QResizeEvent
 from PySide6.QtWidgets import (
     QDoubleSpinBox,
+    QFileDialog,
     QGraphicsItem,
     QGridLayout,
     QHBoxLayout,
@@ -28,6 +30,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from eyes_of_gui.app.model.words import counted
+from eyes_of_gui.app.plots.plot_data import PLOT_COLUMNS, write_csv
 from eyes_of_gui.app.plots.plot_items import HeadMarker, PathCurve
 from eyes_of_gui.app.plots.ring_buffer import RingBuffer
 from eyes_of_gui.app.plots.series import (
@@ -47,6 +51,7 @@ from eyes_of_gui.app.plots.series import (
     decimate,
     flow_rows,
 )
+from eyes_of_gui.app.plots.time_cursor import TimeCursor
 from eyes_of_gui.app.theme import ThemeColours, style_plot
 from eyes_of_gui.app.views.live_view import for_live_data
 from eyes_of_gui.app.views.plot_legend import legend_below
@@ -83,6 +88,8 @@ class LivePlots(QWidget):
     """Four plots fed from ring buffers, with ``pausePlotsButton`` and ``plotWindowSpin``."""
 
     paused_changed = Signal(bool)
+    message = Signal(str)
+    """What became of a save from a plot's menu, for the status bar."""
 
     def __init__(self, parent: QWidget | None = None, max_rate_hz: float = DEFAULT_MAX_RATE_HZ):
         super().__init__(parent)
@@ -155,14 +162,29 @@ class LivePlots(QWidget):
         self.trajectory_plot.addItem(self.trajectory_head)
         for plot in (self.dx_plot, self.dy_plot, self.attitude_plot, self.trajectory_plot):
             _cache_static_parts(plot)
+            _room_for_ticks(plot)
+
+        self._newest: dict[str, float | None] = {"flow": None, "attitude": None}
+        """The device time of each buffer's newest sample drawn (x = 0 of its plots)."""
+        self.by_name = {widget.objectName(): widget for widget in self.widgets}
+        self.cursor = TimeCursor(
+            {name: self.by_name[name] for name in ("flowDxPlot", "flowDyPlot", "attitudePlot")},
+            self.rows_of, lambda name: self._newest[PLOT_COLUMNS[name].buffer])
+        for widget in self.widgets:
+            self._add_save_actions(widget)
 
         self.grid_widget = QWidget(objectName="livePlotsGrid")
         self.grid = QGridLayout(self.grid_widget)
         self.grid.setContentsMargins(0, 0, 0, 0)
         self.grid.setSpacing(2)
         self.columns = 0
+        self._least_height: dict[QWidget, int] = {}
+        """Each plot's least height: its title, axes and legend, and curves to see."""
         self._arrange(4)
         self.scroll = scrolled(self.grid_widget)
+        self.scroll.viewport().installEventFilter(self)
+        for widget in self.widgets:
+            widget.installEventFilter(self)  # the time cursor goes when the pointer leaves
 
         self._outer = QVBoxLayout(self)
         self._outer.setContentsMargins(2, 2, 2, 2)
@@ -187,6 +209,7 @@ class LivePlots(QWidget):
             self.grid.setColumnStretch(column, 1 if column < columns else 0)
         for row in range(2):
             self.grid.setRowStretch(row, 1 if row < 4 // columns else 0)
+        self._fill_rows()
 
     def _keep_plots_whole(self) -> None:
         """No plot smaller than its axes, title and legend (pyqtgraph would draw it cut off,
@@ -195,7 +218,8 @@ class LivePlots(QWidget):
             least = widget.getPlotItem().effectiveSizeHint(Qt.SizeHint.MinimumSize)
             least_px = MIN_TIME_PLOT_WIDTH_PX if widget is not self.trajectory_widget else 0
             widget.setMinimumWidth(max(least_px, int(np.ceil(least.width()))))
-            widget.setMinimumHeight(int(np.ceil(least.height())) + MIN_DATA_HEIGHT_PX)
+            self._least_height[widget] = int(np.ceil(least.height())) + MIN_DATA_HEIGHT_PX
+        self._fill_rows()
 
     def row_width_px(self) -> int:
         """The width the four plots need side by side."""
@@ -206,6 +230,80 @@ class LivePlots(QWidget):
     def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 (Qt override)
         self._relayout(event.size().width())
         super().resizeEvent(event)
+
+    def _fill_rows(self) -> None:
+        """In a 2x2 grid taller than the dock, each row is as tall as the dock shows: one row
+        of plots in sight whole, legends included, the other a scroll away (not two rows cut
+        at their middle)."""
+        if not self._least_height:
+            return
+        least = max(self._least_height.values())
+        rows = 4 // self.columns
+        room = self.scroll.viewport().height()
+        tall = rows > 1 and least * rows + self.grid.spacing() * (rows - 1) > room
+        for widget in self.widgets:
+            height = max(least, room) if tall else self._least_height[widget]
+            if widget.minimumHeight() != height:
+                widget.setMinimumHeight(height)
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 (Qt override)
+        if watched is self.scroll.viewport() and event.type() == QEvent.Type.Resize:
+            self._fill_rows()
+        elif event.type() == QEvent.Type.Leave and watched in self.widgets:
+            self.cursor.hide()
+        return False
+
+    # ------------------------------------------------------------------ a plot's data
+
+    def rows_of(self, name: str) -> np.ndarray:
+        """The samples plot ``name`` shows (its window), oldest first."""
+        buffer = self.flow if PLOT_COLUMNS[name].buffer == "flow" else self.attitude
+        last = buffer.last()
+        if last is None:
+            return buffer.view()
+        return buffer.since(T, float(last[T]) - self.window_s)
+
+    def _add_save_actions(self, widget: pg.PlotWidget) -> None:
+        """The plot's own menu (right button) saves its picture and its numbers."""
+        menu = widget.getPlotItem().vb.menu
+        menu.addSeparator()
+        name = widget.objectName()
+        for text, slot in (("Save plot as PNG…", self.ask_save_png),
+                           ("Save plot data as CSV…", self.ask_save_csv)):
+            action = menu.addAction(text)
+            action.setObjectName(f"{name}{'Png' if 'PNG' in text else 'Csv'}Action")
+            action.triggered.connect(lambda _=False, n=name, f=slot: f(n))
+
+    def save_png(self, name: str, path: str | Path) -> bool:
+        """Write plot ``name`` as the window shows it to a PNG; says what became of it."""
+        if self.by_name[name].grab().save(str(path), "PNG"):
+            self.message.emit(f"Saved the plot {_title(self.by_name[name])} to {path}")
+            return True
+        self.message.emit(f"Plot not saved: cannot write {path}")
+        return False
+
+    def save_csv(self, name: str, path: str | Path) -> bool:
+        """Write the samples plot ``name`` shows (its window) as CSV, with the device time."""
+        try:
+            count = write_csv(path, PLOT_COLUMNS[name], self.rows_of(name))
+        except OSError as exc:
+            self.message.emit(f"Plot data not saved: {path}: {exc.strerror or exc}")
+            return False
+        self.message.emit(f"Saved {counted(count, 'sample')} of the plot "
+                          f"{_title(self.by_name[name])} to {path}")
+        return True
+
+    def ask_save_png(self, name: str) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save plot as PNG", f"{name}.png",
+                                              "PNG images (*.png)")
+        if path:
+            self.save_png(name, path)
+
+    def ask_save_csv(self, name: str) -> None:
+        path, _ = QFileDialog.getSaveFileName(self, "Save plot data", f"{name}.csv",
+                                              "CSV tables (*.csv)")
+        if path:
+            self.save_csv(name, path)
 
     def _relayout(self, width_px: int) -> None:
         self._keep_plots_whole()
@@ -265,6 +363,8 @@ class LivePlots(QWidget):
         for curve in self.curves.values():
             curve.setData([], [])
         self.trajectory_head.setData([], [])
+        self._newest = {"flow": None, "attitude": None}
+        self.cursor.hide()
 
     def add_flows(self, reports: list[FlowReport]) -> None:
         if not reports:
@@ -323,6 +423,7 @@ class LivePlots(QWidget):
 
     def _draw_flow(self, window_s: float) -> None:
         newest = float(self.flow.last()[T])
+        self._newest["flow"] = newest
         flows = self.flow.since(T, newest - window_s)
         t, values = decimate(flows[:, T] - newest, flows[:, 1:])
         for side, (cx, cy) in (("left", (LDX, LDY)), ("right", (RDX, RDY)),
@@ -346,14 +447,17 @@ class LivePlots(QWidget):
         if finite.any():
             idx = int(np.flatnonzero(finite)[-1])
             self.trajectory_head.setData([flows[idx, FDX]], [flows[idx, FDY]])
+        self.cursor.refresh()
 
     def _draw_attitude(self, window_s: float) -> None:
         newest = float(self.attitude.last()[0])
+        self._newest["attitude"] = newest
         att = self.attitude.since(0, newest - window_s)
         ta, angles = decimate(att[:, 0] - newest, att[:, 1:4])
         for name, col in (("pitch", PITCH), ("roll", ROLL), ("yaw", YAW)):
             self.curves[name].setData(ta, angles[:, col - 1])
         self._fit(self.attitude_plot, "attitude", angles)
+        self.cursor.refresh()
 
     def _fit(self, plot: pg.PlotItem, key: str, values: np.ndarray) -> None:
         y_range = self._ranges[key].fit(values)
@@ -370,6 +474,25 @@ class LivePlots(QWidget):
         for plot in (self.dx_plot, self.dy_plot, self.attitude_plot):
             plot.setXRange(-window_s, 0.0, padding=0.0)
         self._flow_dirty = self._attitude_dirty = True
+
+
+WIDEST_TICK = "-000.0"
+"""The widest tick label the left axes make room for (attitude in degrees, flow in px)."""
+
+
+def _room_for_ticks(plot: pg.PlotItem) -> None:
+    """A left axis as wide as its label and the widest tick label: pyqtgraph sizes it to the
+    ticks of the moment and put the label over a wider one ("-0.5", "15") as the data
+    changed."""
+    axis = plot.getAxis("left")
+    metrics = QFontMetrics(axis.style.get("tickFont") or QFont())
+    label_px = metrics.height() if axis.label.isVisible() else 0
+    axis.setWidth(metrics.horizontalAdvance(WIDEST_TICK) + label_px
+                  + abs(axis.style["tickLength"]) + axis.style["tickTextOffset"][0] + 6)
+
+
+def _title(widget: pg.PlotWidget) -> str:
+    return f"'{widget.getPlotItem().titleLabel.text}'"
 
 
 def _cache_static_parts(plot: pg.PlotItem) -> None:

@@ -18,22 +18,22 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (
     QFileDialog,
     QGridLayout,
     QHBoxLayout,
     QLabel,
-    QPushButton,
+    QMessageBox,
     QScrollArea,
+    QSizePolicy,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
 
-from eyes_of_gui.app.theme import outcome_style, state_style
-from eyes_of_gui.app.views.param_editors import ParamRow
-from eyes_of_gui.app.views.param_jobs import ParamJobs
-from eyes_of_gui.app.views.param_profile import (
+from eyes_of_gui.app.model.param_jobs import ParamJobs
+from eyes_of_gui.app.model.param_profile import (
     SUFFIX,
     DeviceName,
     Profile,
@@ -42,7 +42,18 @@ from eyes_of_gui.app.views.param_profile import (
     read_profile,
     write_profile,
 )
-from eyes_of_gui.app.views.param_table import DeviceParams, ParamEntry, pid_steps, pid_text
+from eyes_of_gui.app.model.param_table import (
+    DeviceParams,
+    ParamEntry,
+    PidSteps,
+    pid_steps,
+    pid_text,
+)
+from eyes_of_gui.app.model.words import counted
+from eyes_of_gui.app.theme import outcome_style, state_style
+from eyes_of_gui.app.views.button_bar import button_bar
+from eyes_of_gui.app.views.elided_label import ElidedLabel
+from eyes_of_gui.app.views.param_editors import ParamRow
 from eyes_of_gui.app.views.pid_panel import PidPanel
 from eyes_of_gui.protocol.messages import (
     Axis,
@@ -50,11 +61,14 @@ from eyes_of_gui.protocol.messages import (
     Command,
     HelloReply,
     PidValues,
+    SetPid,
     StorageAction,
 )
 
+_IGNORED = QSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
 UNKNOWN_DEVICE = DeviceName("a device that did not say its name", "?", "?")
-_HEADERS = ("parameter", "value", "range", "on the device", "")
+_HEADERS = ("parameter", "value", "range", "on the device", "compared", "", "description")
+COMPARE_COLUMN = 4
 _NO_STORAGE = ("this device can't store parameters in its flash (no PARAM_STORAGE: an older "
                "firmware, protocol 1.0)")
 _DOING = {StorageAction.STORE: "Storing", StorageAction.DEFAULTS: "Restoring the defaults",
@@ -81,9 +95,14 @@ class ParamPanel(QWidget):
         """The read running keeps the editors' edits (a reconnection's), showing the device's
         values beside them."""
         self._last_dir = ""
+        self._before_defaults: tuple[dict[int, int], dict[Axis, PidSteps]] | None = None
+        """The values and PID gains in force before the last Restore defaults (its undo)."""
+        self.defaults_question: QMessageBox | None = None
 
-        self.source_label = QLabel("Not connected: connect to read the device's parameters.",
-                                   objectName="paramSourceLabel", wordWrap=True)
+        # One line each (the whole text in the tooltip when cut), so a 1024x600 screen's
+        # short dock still shows rows of the table.
+        self.source_label = ElidedLabel("Not connected: connect to read the device's parameters.",
+                                        objectName="paramSourceLabel", sizePolicy=_IGNORED)
         self.read_button = self._button("paramReadButton", "Read",
                                         "Read every parameter and PID gain from the device")
         self.write_button = self._button(
@@ -105,58 +124,76 @@ class ParamPanel(QWidget):
         self.load_profile_button = self._button(
             "paramLoadProfileButton", "Load profile…",
             "Show the values of a profile file in the editors; Write sends them")
+        self.undo_defaults_button = self._button(
+            "paramUndoDefaultsButton", "Undo defaults",
+            "Put back the values and PID gains read before the last Restore defaults")
+        self.compare_button = self._button(
+            "paramCompareButton", "Compare…",
+            "Compare the device's values with a profile file: its values in a column, red "
+            "where they differ")
         self.pid_button = self._button("paramPidButton", "PID gains…",
                                        "Edit the PID gains in the PID panel")
         self._storage_buttons = (self.store_button, self.defaults_button, self.load_flash_button)
         self._base_tips = {b: b.toolTip() for b in self._storage_buttons}
 
-        device_row = QHBoxLayout()
-        for button in (self.read_button, self.write_button, self.store_button,
-                       self.defaults_button, self.load_flash_button):
-            device_row.addWidget(button)
-        device_row.addStretch(1)
-        file_row = QHBoxLayout()
-        for button in (self.save_profile_button, self.load_profile_button, self.pid_button):
-            file_row.addWidget(button)
-        file_row.addStretch(1)
+        # One row: the device's buttons, then the files'; those that don't fit behind "»".
+        buttons = button_bar(
+            "paramButtonBar",
+            (self.read_button, self.write_button, self.store_button, self.defaults_button,
+             self.undo_defaults_button, self.load_flash_button),
+            (self.save_profile_button, self.load_profile_button, self.compare_button,
+             self.pid_button))
 
         self._grid_host = QWidget(objectName="paramGrid")
         self._grid = QGridLayout(self._grid_host)
-        self._grid.setColumnStretch(4, 1)
+        self._grid.setColumnStretch(5, 1)
+        self._grid.setColumnStretch(6, 2)
         for col, text in enumerate(_HEADERS):
-            header = QLabel(f"<b>{text}</b>")
+            header = QLabel(text)
+            bold = header.font()
+            bold.setBold(True)
+            header.setFont(bold)
             self._grid.addWidget(header, 0, col)
+            if col == COMPARE_COLUMN:
+                self.compare_header = header
+                header.setVisible(False)
         self._grid.setRowStretch(1, 1)
         self.scroll = QScrollArea(objectName="paramScroll", widgetResizable=True)
         self.scroll.setWidget(self._grid_host)
 
-        self.pid_label = QLabel("", objectName="paramPidLabel", wordWrap=True,
-                                toolTip="The PID gains in force on the device, as last read; "
-                                        "edited in the PID panel")
-        self.status_label = QLabel("", objectName="paramStatusLabel", wordWrap=True)
+        self.pid_label = ElidedLabel("", objectName="paramPidLabel", sizePolicy=_IGNORED,
+                                     toolTip="The PID gains in force on the device, as last "
+                                             "read; edited in the PID panel")
+        self.status_label = ElidedLabel("", objectName="paramStatusLabel", sizePolicy=_IGNORED)
 
         layout = QVBoxLayout(self)
         layout.setContentsMargins(2, 2, 2, 2)
+        lines = QHBoxLayout()
+        lines.addWidget(self.status_label, stretch=1)
+        lines.addWidget(self.pid_label, stretch=1)
         layout.addWidget(self.source_label)
-        layout.addLayout(device_row)
-        layout.addLayout(file_row)
+        layout.addWidget(buttons)
         layout.addWidget(self.scroll, stretch=1)
-        layout.addWidget(self.pid_label)
-        layout.addWidget(self.status_label)
+        layout.addLayout(lines)
 
         self.read_button.clicked.connect(self.read_all)
         self.write_button.clicked.connect(self.write_changed)
         self.store_button.clicked.connect(lambda: self._storage(StorageAction.STORE))
-        self.defaults_button.clicked.connect(lambda: self._storage(StorageAction.DEFAULTS))
+        self.defaults_button.clicked.connect(self.ask_restore_defaults)
+        self.undo_defaults_button.clicked.connect(self.undo_defaults)
         self.load_flash_button.clicked.connect(lambda: self._storage(StorageAction.LOAD))
         self.save_profile_button.clicked.connect(self.ask_save_profile)
         self.load_profile_button.clicked.connect(self.ask_load_profile)
+        self.compare_button.clicked.connect(self.ask_compare_profile)
         self.pid_button.clicked.connect(self.show_pid_requested.emit)
         self.show_pids()
         self._update_buttons()
 
-    def _button(self, name: str, text: str, tooltip: str) -> QPushButton:
-        return QPushButton(text, objectName=name, toolTip=tooltip)
+    def _button(self, name: str, text: str, tooltip: str) -> QToolButton:
+        # Tool buttons, as wide as their words (a push button is 80 px at least): the rows
+        # fit beside the readout on a 1024 px screen.
+        return QToolButton(text=text, objectName=name, toolTip=tooltip,
+                           toolButtonStyle=Qt.ToolButtonStyle.ToolButtonTextOnly)
 
     # ------------------------------------------------------------------ the device
 
@@ -179,6 +216,7 @@ class ParamPanel(QWidget):
             self.jobs.new_device(info.capabilities)
             self._device = DeviceName(info.device_name, info.firmware_version,
                                       f"{info.protocol_major}.{info.protocol_minor}")
+        self._before_defaults = None
         self._rebuild([])
         self.source_label.setText(f"{self._device}: parameters not read yet.")
         self.source_label.setStyleSheet("")
@@ -206,8 +244,10 @@ class ParamPanel(QWidget):
             if self._connected and not can(Capability.PARAM_STORAGE):
                 tip += f"\nUnavailable: {_NO_STORAGE}"
             button.setToolTip(tip)
+        self.undo_defaults_button.setEnabled(ready and self._before_defaults is not None)
         self.save_profile_button.setEnabled(bool(self.rows) or bool(self.params.pids))
         self.load_profile_button.setEnabled(ready and bool(self.rows))
+        self.compare_button.setEnabled(bool(self.rows))
         for row in self.rows.values():
             row.editor.setEnabled(self._connected)
 
@@ -253,6 +293,53 @@ class ParamPanel(QWidget):
                 commands.append(command)
         return commands
 
+    def ask_restore_defaults(self) -> None:
+        """Ask before putting the factory defaults in force (``defaults_question``, window
+        modal); Undo defaults can put back what was in force."""
+        if not self._connected or self.jobs.busy:
+            return
+        box = QMessageBox(QMessageBox.Icon.Question, "Restore defaults",
+                          f"Put the factory defaults in force on {self._device.name}?",
+                          QMessageBox.StandardButton.Cancel, self)
+        box.setObjectName("restoreDefaultsQuestion")
+        box.setInformativeText("Every parameter and PID gain goes back to its default; the "
+                               "flash keeps what it has. Undo defaults puts back the values "
+                               "in force now.")
+        restore = box.addButton("Restore defaults", QMessageBox.ButtonRole.AcceptRole)
+        box.setDefaultButton(QMessageBox.StandardButton.Cancel)
+        box.setWindowModality(Qt.WindowModality.WindowModal)
+        box.finished.connect(lambda _: self._defaults_answered(box.clickedButton() is restore))
+        self.defaults_question = box
+        box.open()
+
+    def _defaults_answered(self, restore: bool) -> None:
+        self.defaults_question = None
+        if not restore:
+            self._say("Restore defaults cancelled: nothing changed.", "ack", announce=False)
+            return
+        self._before_defaults = (dict(self.params.values), dict(self.params.pids))
+        self._storage(StorageAction.DEFAULTS)
+
+    def undo_defaults(self) -> None:
+        """Write back the values and PID gains in force before the last Restore defaults."""
+        if self._before_defaults is None or not self._connected or self.jobs.busy:
+            return
+        values, pids = self._before_defaults
+        changed = {param_id: value for param_id, value in values.items()
+                   if param_id in self.rows and self.params.values.get(param_id) != value}
+        gains = [SetPid(int(axis), *steps) for axis, steps in pids.items()
+                 if self.params.pids.get(axis) != steps]
+        self._before_defaults = None
+        if not changed and not gains:
+            self._say("Nothing to undo: the values in force are those before the defaults.",
+                      "ack")
+            self._update_buttons()
+            return
+        for param_id in changed:
+            self.rows[param_id].mark("pending", "writing…")
+        self._started(self.jobs.write(changed, gains), "Putting back the values before the "
+                                                      "defaults")
+
     def _storage(self, action: StorageAction) -> None:
         if not self._connected:
             return
@@ -295,6 +382,7 @@ class ParamPanel(QWidget):
         self._say(summary, "ack" if ok else "nak", announce=announce)
 
     def _rebuild(self, entries: list[ParamEntry]) -> None:
+        self.compare_header.setVisible(False)
         self._grid.setRowStretch(len(self.rows) + 1, 0)
         for row in self.rows.values():
             for widget in row.widgets:
@@ -335,8 +423,10 @@ class ParamPanel(QWidget):
             "panel and belong to the set: Read, Write, Store and profiles include them.")
 
     def _say(self, text: str, outcome: str, *, announce: bool = True) -> None:
+        """``outcome``: a command outcome ("ack", "nak"...) or "warn"."""
         self.status_label.setText(text)
-        self.status_label.setStyleSheet(outcome_style(outcome))
+        self.status_label.setStyleSheet(state_style("warn") if outcome == "warn"
+                                        else outcome_style(outcome))
         if announce:
             self.message.emit(text)
 
@@ -384,12 +474,49 @@ class ParamPanel(QWidget):
             for axis, steps in plan.pids.items():
                 self._pid_panel.show_pid(PidValues(int(axis), *steps))
         changed = sum(row.changed for row in self.rows.values()) + len(self._pid_changes())
-        skipped = (f" Left out {len(plan.skipped)} this device does not list: "
-                   f"{', '.join(plan.skipped)}." if plan.skipped else "")
+        skipped = (f" Left out {counted(len(plan.skipped), 'parameter')} this device does "
+                   f"not list: {', '.join(plan.skipped)}." if plan.skipped else "")
         self._update_buttons()
-        self._say(f"Loaded profile {name}: {changed} value(s) differ from the device - press "
-                  f"Write to send them.{skipped}{other}", "nak" if other else "ack")
+        differ = "differs" if changed == 1 else "differ"
+        # Loaded, but not all of it, or from another device: a warning, not a success.
+        self._say(f"Loaded profile {name}: {counted(changed, 'value')} {differ} from the device"
+                  f" - press Write to send them.{skipped}{other}",
+                  "warn" if other or skipped else "ack")
         return True
+
+    def compare_profile(self, path: str | Path) -> int | None:
+        """Show a profile's values beside the device's (the "compared" column, red where they
+        differ), changing nothing; returns how many differ (None: the file can't be read)."""
+        name = Path(path).name
+        try:
+            profile = read_profile(path)
+        except ProfileError as exc:
+            self._say(f"Not compared: {exc}.", "nak")
+            return None
+        self.compare_header.setText(f"in {name}")
+        self.compare_header.setVisible(True)
+        differ = [row.entry.name for row in self.rows.values()
+                  if row.show_compared(profile.params.get(row.entry.name), name)]
+        missing = sum(row.entry.name not in profile.params for row in self.rows.values())
+        extra = [n for n in profile.params if self.params.by_name(n) is None]
+        parts = [f"{counted(len(differ), 'parameter')} of {len(self.rows)} "
+                 f"{'differs' if len(differ) == 1 else 'differ'} from {name}"
+                 + (f": {', '.join(differ)}" if differ else "")]
+        if missing:
+            parts.append(f"{counted(missing, 'parameter')} not in it")
+        if extra:
+            parts.append(f"it has {counted(len(extra), 'parameter')} this device does not "
+                         f"list: {', '.join(extra)}")
+        self._say("; ".join(parts) + ".", "warn" if differ or extra else "ack")
+        return len(differ)
+
+    def ask_compare_profile(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Compare with a parameter profile",
+                                              self._last_dir or str(Path.home()),
+                                              f"Parameter profiles (*{SUFFIX});;JSON (*.json)")
+        if path:
+            self._last_dir = str(Path(path).parent)
+            self.compare_profile(path)
 
     def ask_save_profile(self) -> None:
         stem = re.sub(r"[^A-Za-z0-9]+", "-", self._device.name).strip("-").lower() or "device"

@@ -15,14 +15,14 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pyqtgraph as pg
-from PySide6.QtCore import QSettings, Qt, Slot
-from PySide6.QtGui import QCloseEvent, QShowEvent
+from PySide6.QtCore import QSettings, Qt, QTimer, Slot
+from PySide6.QtGui import QCloseEvent, QResizeEvent, QShowEvent
 from PySide6.QtWidgets import QApplication, QDockWidget, QHBoxLayout, QMainWindow, QWidget
 
-from eyes_of_gui.app.plots.live_plots import LivePlots
-from eyes_of_gui.app.record_replay.analysis_panel import AnalysisPanel
+from eyes_of_gui.app.model.command_status import command_name, describe_result
 from eyes_of_gui.app.record_replay.export_control import ExportControl
 from eyes_of_gui.app.record_replay.recording_control import RecordingControl
 from eyes_of_gui.app.record_replay.replay_control import ReplayControl, describe_recording
@@ -36,22 +36,17 @@ from eyes_of_gui.app.session.resume import ResumeTracker
 from eyes_of_gui.app.startup import StartTarget
 from eyes_of_gui.app.status_sink import StatusSink
 from eyes_of_gui.app.theme import ThemeManager, style_plot
-from eyes_of_gui.app.views.command_status import command_name, describe_result
-from eyes_of_gui.app.views.connection_panel import ConnectionPanel
-from eyes_of_gui.app.views.console import ConsolePanel
 from eyes_of_gui.app.views.controls import ControlPanel
 from eyes_of_gui.app.views.frame_tools import FrameTools
 from eyes_of_gui.app.views.frame_view import FrameView
-from eyes_of_gui.app.views.histogram import PixelHistogram, views_pixels
-from eyes_of_gui.app.views.param_panel import ParamPanel
-from eyes_of_gui.app.views.pid_panel import PidPanel
-from eyes_of_gui.app.views.readout import ReadoutPanel
 from eyes_of_gui.app.views.scrolling import scrolled
 from eyes_of_gui.app.window import settings as window_settings
 from eyes_of_gui.app.window.about import HelpMenu
 from eyes_of_gui.app.window.actions import MOVE_KEYS, build_menu_bar
 from eyes_of_gui.app.window.key_guard import guard_arrow_keys
 from eyes_of_gui.app.window.link_status import LinkStatus
+from eyes_of_gui.app.window.message_bar import MessageBar
+from eyes_of_gui.app.window.panels import PANELS, SNAPSHOT, Panel, PanelContext
 from eyes_of_gui.app.window.screenshot import ask_screenshot, save_screenshot
 from eyes_of_gui.protocol.link import CommandResult
 from eyes_of_gui.protocol.messages import (
@@ -68,7 +63,23 @@ from eyes_of_gui.protocol.transports import url_scheme
 from eyes_of_gui.recording.urlhandler.protocol_replay import SCHEME as REPLAY_SCHEME
 from eyes_of_gui.recording.urlhandler.protocol_replay import parse_replay_url
 
+if TYPE_CHECKING:
+    from eyes_of_gui.app.plots.live_plots import LivePlots
+    from eyes_of_gui.app.record_replay.analysis_panel import AnalysisPanel
+    from eyes_of_gui.app.views.connection_panel import ConnectionPanel
+    from eyes_of_gui.app.views.console import ConsolePanel
+    from eyes_of_gui.app.views.histogram import PixelHistogram
+    from eyes_of_gui.app.views.param_panel import ParamPanel
+    from eyes_of_gui.app.views.pid_panel import PidPanel
+    from eyes_of_gui.app.views.readout import ReadoutPanel
+
 logger = logging.getLogger(__name__)
+
+
+DOCK_SIZES_SETTLE_MS = 1000
+"""How long after the first show a resize still lays the docks out by default."""
+CONTROLS_WIDTH_PX = 230
+"""The controls' column, its scroll bar included."""
 
 
 @dataclass
@@ -90,6 +101,25 @@ class WindowOptions:
 class MainWindow(QMainWindow):
     """The app's window; ``bridge`` owns the link, ``display`` refreshes the widgets."""
 
+    # The registry's panels (window/panels.py), made by ``_make_panels``, with their docks
+    # (``<name>_dock``).
+    connection: ConnectionPanel
+    readout: ReadoutPanel
+    plots: LivePlots
+    pid: PidPanel
+    params: ParamPanel
+    analysis: AnalysisPanel
+    console: ConsolePanel
+    histogram: PixelHistogram
+    connection_dock: QDockWidget
+    readout_dock: QDockWidget
+    plots_dock: QDockWidget
+    pid_dock: QDockWidget
+    params_dock: QDockWidget
+    analysis_dock: QDockWidget
+    console_dock: QDockWidget
+    histogram_dock: QDockWidget
+
     def __init__(
         self,
         options: WindowOptions | None = None,
@@ -103,32 +133,30 @@ class MainWindow(QMainWindow):
         self._closed = False
         self._demo = False
         self._resume = ResumeTracker()
+        self._ports_at_loss: set[str] = set()
+        """The ports listed when the link was lost (a new one is offered while reconnecting)."""
 
         # The parts, each made from what it needs.
         self.bridge = LinkBridge(parent=self)
         self.left_view = FrameView("left", "Left sensor (1)")
         self.right_view = FrameView("right", "Right sensor (2)")
         self.controls = ControlPanel()
-        self.readout = ReadoutPanel()
-        self.connection = ConnectionPanel()
-        self.plots = LivePlots()
-        self.pid = PidPanel(is_tracking=self._device_tracks)
-        self.params = ParamPanel(pid_panel=self.pid)
-        self.analysis = AnalysisPanel()
-        self.console = ConsolePanel(self.bridge.message_log)
-        self.histogram = PixelHistogram(views_pixels(self.left_view, self.right_view))
+        self.setStatusBar(MessageBar(self))
+        self.status = StatusSink(self.statusBar(), self)
+        self.panels = self._make_panels(PANELS)
+        """Every panel of the registry by name (also the window's attributes of that name)."""
         self.display = DisplayController(
             store=self.bridge.store, left=self.left_view, right=self.right_view,
-            readout=self.readout, plots=self.plots, controls=self.controls, pid=self.pid,
+            readout=self.readout, plots=self.plots,
             link_stats=self.bridge.stats, drops_mark=lambda: self.bridge.drops_mark,
             rate_hz=self.options.display_rate_hz, parent=self,
         )
         self.queue = CommandQueue(self._send_queued)
         self.sender = CommandSender(self.bridge.send)
-        self.status = StatusSink(self.statusBar(), self)
         self.link_status = LinkStatus(self.bridge, self.connection, self.status,
                                       self.setWindowTitle, parent=self)
-        self.help = HelpMenu(self, self.link_status.firmware_text)
+        self.help = HelpMenu(self, self.link_status.firmware_text,
+                             self.link_status.protocol_text)
         self.recording = RecordingControl(self.bridge, self.settings, self.status, self)
         self.replay = ReplayControl(self.bridge, self.settings, self.status, self)
         self.exporter = ExportControl(self.settings, self.status, lambda: self.replay.path, self)
@@ -169,39 +197,59 @@ class MainWindow(QMainWindow):
         row.setContentsMargins(4, 4, 4, 4)
         row.addWidget(self.left_view, stretch=1)
         row.addWidget(self.right_view, stretch=1)
-        self.controls.setFixedWidth(230)
-        row.addWidget(self.controls)
+        # The controls scroll on a short screen rather than hold the plots dock down.
+        controls = scrolled(self.controls, keep_width=True)
+        controls.setFixedWidth(CONTROLS_WIDTH_PX)
+        self.controls.setFixedWidth(CONTROLS_WIDTH_PX - controls.verticalScrollBar().sizeHint()
+                                    .width())
+        row.addWidget(controls)
         self.setCentralWidget(central)
         self.addToolBar(Qt.ToolBarArea.TopToolBarArea, self.replay.bar)
 
-        top, right = Qt.DockWidgetArea.TopDockWidgetArea, Qt.DockWidgetArea.RightDockWidgetArea
-        bottom = Qt.DockWidgetArea.BottomDockWidgetArea
-        self.connection_dock = self._dock("connectionDock", "Connection", self.connection, top)
-        self.readout_dock = self._dock("readoutDock", "Readout (8)", self.readout, right)
-        self.plots_dock = self._dock("plotsDock", "Live plots", self.plots, bottom)
-        # Panels taller than a small screen leaves them scroll (views/scrolling.py).
-        self.pid_dock = self._dock("pidDock", "PID", scrolled(self.pid), bottom)
-        self.params_dock = self._dock("paramsDock", "Device parameters", scrolled(self.params),
-                                      bottom)
-        self.analysis_dock = self._dock("analysisDock", "Analysis", self.analysis, bottom)
-        self.docks = (self.connection_dock, self.readout_dock, self.plots_dock, self.pid_dock,
-                      self.params_dock)
-        """The panels View lists; the Analysis tab is there in replay mode only."""
-        self.tabifyDockWidget(self.plots_dock, self.pid_dock)
-        self.tabifyDockWidget(self.plots_dock, self.params_dock)
-        self.tabifyDockWidget(self.plots_dock, self.analysis_dock)
-        self.console_dock = self._dock("consoleDock", "Console", self.console, bottom)
-        self.docks += (self.console_dock,)
-        self.tabifyDockWidget(self.plots_dock, self.console_dock)
-        self.histogram_dock = self._dock("histogramDock", "Histogram", self.histogram, bottom)
-        self.docks += (self.histogram_dock,)
-        self.tabifyDockWidget(self.plots_dock, self.histogram_dock)
-        self.analysis_dock.setVisible(False)
+        self._place_panels(PANELS)
         self.plots_dock.raise_()
         # The readout runs the full height on the right; the plots get the width beside it.
         self.setCorner(Qt.Corner.BottomRightCorner, Qt.DockWidgetArea.RightDockWidgetArea)
         self.setCorner(Qt.Corner.TopRightCorner, Qt.DockWidgetArea.TopDockWidgetArea)
         self._default_state = self.saveState(window_settings.SETTINGS_VERSION)
+
+    def _make_panels(self, panels: tuple[Panel, ...]) -> dict[str, QWidget]:
+        """Make every panel of the registry, in its order (a panel may use one made before);
+        each is the window's attribute of its name."""
+        context = PanelContext(self.bridge, self.settings, self.status, self.left_view,
+                               self.right_view, self._device_tracks, {})
+        for panel in panels:
+            widget = panel.make(context)
+            context.made[panel.name] = widget
+            setattr(self, panel.name, widget)
+        return context.made
+
+    def _place_panels(self, panels: tuple[Panel, ...]) -> None:
+        """A dock for each panel (``<name>Dock``, the window's ``<name>_dock``), tabbed as the
+        registry says; ``docks`` are those the View menu lists."""
+        docks: list[QDockWidget] = []
+        self.replay_docks: list[QDockWidget] = []
+        """The docks shown in replay mode only (the Analysis tab)."""
+        for panel in panels:
+            widget = self.panels[panel.name]
+            # Panels taller than a small screen leaves them scroll (views/scrolling.py).
+            content = scrolled(widget) if panel.scrolls else widget
+            dock = self._dock(f"{panel.name}Dock", panel.title, content, panel.area)
+            setattr(self, f"{panel.name}_dock", dock)
+            if panel.tab_with is not None:
+                self.tabifyDockWidget(getattr(self, f"{panel.tab_with}_dock"), dock)
+            if panel.replay_only:
+                dock.setVisible(False)
+                self.replay_docks.append(dock)
+            else:
+                docks.append(dock)
+        self.docks = tuple(docks)
+
+    def _connect_panels(self, panels: tuple[Panel, ...]) -> None:
+        """The panels that read the display's snapshot get it after every tick."""
+        for panel in panels:
+            if panel.reads == SNAPSHOT:
+                self.display.snapshot_ready.connect(self.panels[panel.name].show_snapshot)
 
     def _dock(self, name: str, title: str, widget: QWidget, area: Qt.DockWidgetArea) -> QDockWidget:
         dock = QDockWidget(title, self)
@@ -235,10 +283,15 @@ class MainWindow(QMainWindow):
         bridge.lost.connect(self.display.link_ended)
         bridge.disconnected.connect(self.display.link_ended)
         self.connection.connect_requested.connect(self.connect_to)
+        self.connection.offer_taken.connect(self.connect_to)
+        bridge.lost.connect(self._note_ports_at_loss)
+        bridge.reconnect_failed.connect(self._offer_new_port)
         self.connection.disconnect_requested.connect(self.disconnect_link)
         self.connection.close_recording_requested.connect(self.replay.close_recording)
         self.connection.auto_reconnect_changed.connect(bridge.set_auto_reconnect)
         self.plots.paused_changed.connect(self._on_plots_paused)
+        self.plots.message.connect(lambda text: self.status.show(text, 8000))
+        self.console.saved.connect(lambda text: self.status.show(text, 8000))
         self.replay.entered.connect(self._on_replay_entered)
         self.replay.left.connect(self._on_replay_left)
         self.replay.rewound.connect(self.plots.clear)
@@ -249,9 +302,8 @@ class MainWindow(QMainWindow):
             changed.connect(self._update_file_actions)
         self.display.timer.timeout.connect(self.recording.tick)
         self.display.timer.timeout.connect(self.replay.tick)
-        self.display.timer.timeout.connect(self.console.tick)  # a batch, while it is shown
-        self.display.timer.timeout.connect(self.histogram.tick)
-        self.display.frame_shown.connect(self.histogram.frame_shown)
+        self._connect_panels(PANELS)
+        self.display.snapshot_ready.connect(self.controls.show_snapshot)
         self.frame_check = FrameCheck()
         self.display.frame_shown.connect(self._check_frame)
         note_link_events(bridge)
@@ -293,7 +345,8 @@ class MainWindow(QMainWindow):
         self.restoreState(self._default_state, window_settings.SETTINGS_VERSION)
         for dock in self.docks:
             dock.setVisible(True)
-        self.analysis_dock.setVisible(self.replay.active)
+        for dock in self.replay_docks:
+            dock.setVisible(self.replay.active)
         self.plots_dock.raise_()
         self._default_dock_sizes()
 
@@ -324,6 +377,8 @@ class MainWindow(QMainWindow):
             return
         self.replay.leave()
         self._clear_views()
+        self.plots.clear()
+        self.controls.reset()
         self._resume.forget()
         self.link_status.opening(url, fallback=target is not None and target.fallback)
         self.recording.before_connect(url)
@@ -331,6 +386,7 @@ class MainWindow(QMainWindow):
 
     @Slot()
     def disconnect_link(self) -> None:
+        self.connection.offer(None)
         self.queue.clear()
         self.bridge.disconnect_link()
         self._commands_off()
@@ -366,11 +422,20 @@ class MainWindow(QMainWindow):
             self._clear_views()
             if info.different_device is not None:
                 self.plots.clear()
-        self._set_commands_enabled(True)
+                self.controls.reset()
+        # Nothing answered the handshake: there is no device to command (its streams, if any,
+        # are still shown).
+        self._set_commands_enabled(device is not None)
         capabilities = device.capabilities if device is not None else 0
         self.controls.set_capabilities(capabilities)
         self.pid.set_capabilities(capabilities)
-        window_settings.remember_connection(self.settings, info.url, self.bridge.baudrate)
+        self.connection.offer(None)
+        self.connection.set_recent(window_settings.remember_connection(
+            self.settings, info.url, self.bridge.baudrate))
+        if device is None:
+            self._demo = False
+            self.params.set_device(None)
+            return
         same_device_back = info.reconnected and info.different_device is None
         self._resume.connected(same_device_back=same_device_back)
         if same_device_back:  # it may have restarted: what is in force is read again
@@ -381,6 +446,18 @@ class MainWindow(QMainWindow):
         if self._demo:
             self._demo = False
             self.queue.run(DEMO_COMMANDS)
+
+    def _note_ports_at_loss(self, _reason: str) -> None:
+        self._ports_at_loss = set(self.connection.listed())
+
+    def _offer_new_port(self, _attempt: int, _message: str) -> None:
+        """While the lost device is looked for on its path, a port that appeared since (a
+        replug on another path, an emulator restarted) is offered."""
+        new = [url for url in self.connection.listed() if url not in self._ports_at_loss]
+        if new and self.connection.offered is None:
+            self.connection.offer(new[0])
+            self.status.show(f"A device appeared on {new[0]}: Connect to it from the "
+                             "connection panel, or wait for the one lost", 15000)
 
     def _on_connect_failed(self, _message: str) -> None:
         self.queue.clear()
@@ -431,19 +508,27 @@ class MainWindow(QMainWindow):
                 view.set_sensor_range(bits)
         self.plots.clear()
         self._set_commands_enabled(False)
+        self._move_keys(False)  # the arrow keys step the replay's frames now
         self.link_status.replaying(path)
         self.analysis.set_recording(path)
-        self.analysis_dock.setVisible(True)
+        for dock in self.replay_docks:
+            dock.setVisible(True)
         self._update_file_actions()
 
     def _on_replay_started(self, info: ConnectionInfo) -> None:
         if info.player is not None:
             self.connection.device_label.setText(describe_recording(info.player))
 
+    def _move_keys(self, on: bool) -> None:
+        for direction in ("north", "south", "east", "west"):
+            self.menu_actions[f"{direction}Action"].setEnabled(on)
+
     def _on_replay_left(self) -> None:
+        self._move_keys(True)
         self.link_status.replay_left()
         self.analysis.set_recording(None)
-        self.analysis_dock.setVisible(False)
+        for dock in self.replay_docks:
+            dock.setVisible(False)
         self._update_file_actions()
 
     def _update_file_actions(self, *_: object) -> None:
@@ -476,7 +561,7 @@ class MainWindow(QMainWindow):
     def _send_queued(self, command: Command) -> None:
         button = self.controls.button_for(command)
         if button is not None:
-            button.setProperty("result", "pending")
+            button.set_outcome("pending")
         self.send_command(command)
 
     @Slot(object)
@@ -516,8 +601,17 @@ class MainWindow(QMainWindow):
     def showEvent(self, event: QShowEvent) -> None:  # noqa: N802 (Qt override)
         super().showEvent(event)
         if self._sizes_pending:
-            # Dock sizes only take once the window has its real size.
-            self._sizes_pending = False
+            # Dock sizes only take once the window has its real size: once shown, and again
+            # as the window manager gives it (maximised on a small screen) in the first second.
+            self._default_dock_sizes()
+            QTimer.singleShot(DOCK_SIZES_SETTLE_MS, self._dock_sizes_settled)
+
+    def _dock_sizes_settled(self) -> None:
+        self._sizes_pending = False
+
+    def resizeEvent(self, event: QResizeEvent) -> None:  # noqa: N802 (Qt override)
+        super().resizeEvent(event)
+        if self._sizes_pending and self.isVisible():
             self._default_dock_sizes()
 
     def closeEvent(self, event: QCloseEvent) -> None:  # noqa: N802 (Qt override)
