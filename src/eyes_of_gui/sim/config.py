@@ -84,6 +84,9 @@ class FaultConfig:
 
 PROTOCOL_VERSIONS = ("1.1", "1.0")
 FIRMWARES = ("python", "c")
+BOARDS = ("model", "nucleo")
+"""``board``: the emulator's own device (``firmware`` picks its code) or the NUCLEO twin, which
+runs the real NUCLEO-L476RG image on an emulated STM32L476 (sim/twin)."""
 """``firmware``: the Python model (sim/firmware) or the C core of firmware/ (sim/cfirmware)."""
 
 
@@ -109,6 +112,8 @@ class EmulatorConfig:
     """File that keeps the parameter flash across runs (None: in memory)."""
     firmware: str = "python"
     """Which firmware runs the device: "python" (the model) or "c" (the C core)."""
+    board: str = "model"
+    """"model": the emulator's device; "nucleo": the board twin running the NUCLEO image."""
 
     @property
     def protocol_minor(self) -> int:
@@ -122,6 +127,9 @@ class EmulatorConfig:
         if self.timing == "paper" and (self.width, self.height) != (ADNS2610_SIZE,) * 2:
             raise ValueError(f"timing=paper is the {ADNS2610_SIZE}x{ADNS2610_SIZE} ADNS-2610; "
                              "use timing=fast for other sizes")
+        if self.board == "nucleo" and self.timing != "paper":
+            raise ValueError("board=nucleo runs the NUCLEO image, whose readout is the paper's: "
+                             "leave timing at paper")
         self.sensor_timing()
 
     def sensor_timing(self) -> SensorTiming:
@@ -332,6 +340,9 @@ OPTIONS: tuple[Option, ...] = (
     Option("firmware", _choice(FIRMWARES), ("firmware",),
            "the device's firmware: python (the model) or c (the C core of firmware/, built "
            "with the system C compiler)", "python|c"),
+    Option("board", _choice(BOARDS), ("board",),
+           "model (the emulator's device) or nucleo: the real NUCLEO-L476RG image on an "
+           "emulated STM32L476 with its sensors and gimbal (needs the ARM tools)", "model|nucleo"),
     Option("speed", _speed, ("speed",),
            "device seconds per wall-clock second for real-time hosts; max: as fast as read",
            "X|max"),

@@ -168,3 +168,17 @@ class Emulator:
         """Where the scene's target is now, seen from the platform (azimuth, elevation)."""
         az, el = self.scene.target_direction(np.array([self.t_s]))
         return float(az[0]), float(el[0])
+
+    def fail_sensor(self, side: int) -> None:
+        """The sensor on ``side`` (0 left, 1 right) stops answering (fault injection)."""
+        self.firmware.fail_sensor(side)
+
+
+def build_platform(config: EmulatorConfig) -> Emulator:
+    """The platform ``config`` asks for: this emulator, or the NUCLEO twin for ``board=nucleo``
+    (``sim.twin.platform.NucleoTwin``, the same clock-injected API)."""
+    if config.board == "nucleo":
+        from eyes_of_gui.sim.twin.platform import NucleoTwin  # noqa: PLC0415 - unicorn on demand
+
+        return NucleoTwin(config)  # type: ignore[return-value]
+    return Emulator(config)

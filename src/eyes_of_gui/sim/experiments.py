@@ -34,7 +34,7 @@ from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.camera import FOV_DEG
 from eyes_of_gui.sim.config import EmulatorConfig
-from eyes_of_gui.sim.core import NS_PER_S, Emulator
+from eyes_of_gui.sim.core import NS_PER_S, build_platform
 from eyes_of_gui.sim.experiment_result import ExperimentResult, Figure, Series
 from eyes_of_gui.sim.firmware.control import RC_PERIOD_NS
 from eyes_of_gui.sim.gimbal import GimbalAxis
@@ -61,7 +61,7 @@ class _Session:
     """An emulator with a host-side decoder: commands in, decoded streams out."""
 
     def __init__(self, config: EmulatorConfig) -> None:
-        self.emu = Emulator(config)
+        self.emu = build_platform(config)
         self.decoder = framing.StreamDecoder(max_payload=framing.ABSOLUTE_MAX_PAYLOAD)
         self.seq = 0
         self.attitude: list[m.Attitude] = []

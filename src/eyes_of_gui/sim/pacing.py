@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable
 
 from eyes_of_gui.sim.config import EmulatorConfig
-from eyes_of_gui.sim.core import NS_PER_S, Emulator
+from eyes_of_gui.sim.core import NS_PER_S, Emulator, build_platform
 
 logger = logging.getLogger(__name__)
 
@@ -40,7 +40,7 @@ class WallClockDevice:
     def __init__(self, config: EmulatorConfig, *, boot_ns: int = BOOT_BEFORE_OPEN_NS,
                  wall_clock_ns: Callable[[], int] = time.monotonic_ns) -> None:
         self.config = config
-        self.emulator = Emulator(config)
+        self.emulator: Emulator = build_platform(config)
         self.emulator.advance_to(boot_ns)
         self.emulator.read()
         self._wall_clock_ns = wall_clock_ns
@@ -81,7 +81,7 @@ class WallClockDevice:
                 and emulator.t_ns - self._device_origin_ns >= faults.dead_after_s * NS_PER_S):
             self._sensors_dead = True
             for side in faults.dead_sides:
-                emulator.firmware.fail_sensor(side)
+                emulator.fail_sensor(side)
             logger.info("emulator %s sensor dead after %.3f device seconds", faults.dead_sensor,
                         (emulator.t_ns - self._device_origin_ns) / NS_PER_S)
         unplug = faults.unplug_after_s

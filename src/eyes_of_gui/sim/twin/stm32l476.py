@@ -1,0 +1,155 @@
+"""The STM32L476's registers that the twin models: addresses, reset values and bit fields.
+
+Transcribed from ST's published description of the part, never from the firmware's own header:
+addresses, offsets and bit positions from ST's CMSIS device header ``stm32l476xx.h``
+(STMicroelectronics/cmsis_device_l4, v1.7.4: the ``*_BASE`` macros, the ``*_TypeDef`` structs
+and the ``*_Pos`` macros), reset values from the reference manual RM0351 (the register
+descriptions' "Reset value" lines), IRQ numbers from the header's ``IRQn_Type``. Names are ST's.
+Pure values, any thread.
+"""
+
+from __future__ import annotations
+
+# ---------------------------------------------------------------- memory map (stm32l476xx.h)
+FLASH_BASE = 0x0800_0000
+FLASH_SIZE = 1 << 20  # 1 MB, two banks of 256 pages of 2 KB
+FLASH_PAGE = 2048
+SRAM1_BASE = 0x2000_0000
+SRAM1_SIZE = 96 * 1024
+SRAM2_BASE = 0x1000_0000
+SRAM2_SIZE = 32 * 1024
+PERIPH_BASE = 0x4000_0000
+APB1PERIPH_BASE = PERIPH_BASE
+APB2PERIPH_BASE = PERIPH_BASE + 0x0001_0000
+AHB1PERIPH_BASE = PERIPH_BASE + 0x0002_0000
+AHB2PERIPH_BASE = PERIPH_BASE + 0x0800_0000
+
+TIM2_BASE = APB1PERIPH_BASE + 0x0000
+TIM3_BASE = APB1PERIPH_BASE + 0x0400
+USART2_BASE = APB1PERIPH_BASE + 0x4400
+USART1_BASE = APB2PERIPH_BASE + 0x3800
+DMA1_BASE = AHB1PERIPH_BASE
+DMA1_CSELR_BASE = DMA1_BASE + 0x00A8
+RCC_BASE = AHB1PERIPH_BASE + 0x1000
+FLASH_R_BASE = AHB1PERIPH_BASE + 0x2000
+GPIOA_BASE = AHB2PERIPH_BASE + 0x0000
+GPIOB_BASE = AHB2PERIPH_BASE + 0x0400
+GPIOC_BASE = AHB2PERIPH_BASE + 0x0800
+GPIO_PORTS = {"A": GPIOA_BASE, "B": GPIOB_BASE, "C": GPIOC_BASE}
+
+# Cortex-M4 system control space (ARMv7-M ARM, B3.2 and B3.4; core_cm4.h)
+SCS_BASE = 0xE000_E000
+SYSTICK_CTRL, SYSTICK_LOAD, SYSTICK_VAL = 0xE000_E010, 0xE000_E014, 0xE000_E018
+NVIC_ISER0, NVIC_ICER0, NVIC_ISPR0, NVIC_ICPR0 = 0xE000_E100, 0xE000_E180, 0xE000_E200, 0xE000_E280
+NVIC_IPR0 = 0xE000_E400
+SCB_ICSR, SCB_VTOR, SCB_AIRCR = 0xE000_ED04, 0xE000_ED08, 0xE000_ED0C
+SCB_SHPR1 = 0xE000_ED18  # SHPR1..3: system handler priorities 4..15, a byte each
+SCB_CPACR = 0xE000_ED88
+
+# ---------------------------------------------------------------- IRQ numbers (IRQn_Type)
+IRQ_DMA1_CHANNEL1 = 11  # channel n is 10 + n, up to channel 7 = 17
+IRQ_TIM2 = 28
+IRQ_TIM3 = 29
+IRQ_USART1 = 37
+IRQ_USART2 = 38
+IRQ_COUNT = 82
+EXC_SYSTICK = 15
+NVIC_PRIO_BITS = 4  # __NVIC_PRIO_BITS
+
+# ---------------------------------------------------------------- RCC (RCC_TypeDef)
+RCC_CR, RCC_CFGR, RCC_PLLCFGR = 0x00, 0x08, 0x0C
+RCC_AHB1ENR, RCC_AHB2ENR, RCC_APB1ENR1, RCC_APB2ENR = 0x48, 0x4C, 0x58, 0x60
+RCC_BDCR, RCC_CSR = 0x90, 0x94
+RCC_CR_MSION, RCC_CR_MSIRDY, RCC_CR_MSIPLLEN = 1 << 0, 1 << 1, 1 << 2
+RCC_CR_HSION, RCC_CR_HSIRDY = 1 << 8, 1 << 10
+RCC_CR_HSEON, RCC_CR_HSERDY = 1 << 16, 1 << 17
+RCC_CR_PLLON, RCC_CR_PLLRDY = 1 << 24, 1 << 25
+RCC_CFGR_SW_POS, RCC_CFGR_SWS_POS = 0, 2
+RCC_SW_MSI, RCC_SW_HSI16, RCC_SW_HSE, RCC_SW_PLL = 0, 1, 2, 3
+RCC_PLLCFGR_PLLSRC_POS, RCC_PLLCFGR_PLLM_POS, RCC_PLLCFGR_PLLN_POS = 0, 4, 8
+RCC_PLLCFGR_PLLREN, RCC_PLLCFGR_PLLR_POS = 1 << 24, 25
+RCC_PLLSRC_MSI, RCC_PLLSRC_HSI16, RCC_PLLSRC_HSE = 1, 2, 3
+RCC_BDCR_LSEON, RCC_BDCR_LSERDY = 1 << 0, 1 << 1
+RCC_AHB1ENR_DMA1EN = 1 << 0
+RCC_AHB2ENR_GPIOAEN, RCC_AHB2ENR_GPIOBEN, RCC_AHB2ENR_GPIOCEN = 1 << 0, 1 << 1, 1 << 2
+RCC_APB1ENR1_TIM2EN, RCC_APB1ENR1_TIM3EN, RCC_APB1ENR1_USART2EN = 1 << 0, 1 << 1, 1 << 17
+RCC_APB2ENR_USART1EN = 1 << 14
+RCC_RESET = {RCC_CR: 0x0000_0063, RCC_CFGR: 0, RCC_PLLCFGR: 0x0000_1000, RCC_BDCR: 0,
+             RCC_CSR: 0x0C00_0600}
+"""RM0351 6.4: MSI on and ready at range 6 (4 MHz) after reset; PLLN = 16."""
+MSI_RANGE_HZ = (100_000, 200_000, 400_000, 800_000, 1_000_000, 2_000_000, 4_000_000,
+                8_000_000, 16_000_000, 24_000_000, 32_000_000, 48_000_000)
+HSI16_HZ = 16_000_000
+
+# ---------------------------------------------------------------- FLASH (FLASH_TypeDef)
+FLASH_ACR, FLASH_KEYR, FLASH_SR, FLASH_CR, FLASH_OPTR = 0x00, 0x08, 0x10, 0x14, 0x20
+FLASH_ACR_LATENCY_MASK = 0x7
+FLASH_SR_EOP, FLASH_SR_OPERR, FLASH_SR_PROGERR, FLASH_SR_WRPERR = 1 << 0, 1 << 1, 1 << 3, 1 << 4
+FLASH_SR_PGAERR, FLASH_SR_SIZERR, FLASH_SR_PGSERR = 1 << 5, 1 << 6, 1 << 7
+FLASH_SR_MISERR, FLASH_SR_FASTERR = 1 << 8, 1 << 9
+FLASH_SR_RDERR, FLASH_SR_OPTVERR = 1 << 14, 1 << 15
+FLASH_SR_BSY = 1 << 16
+FLASH_SR_CLEARABLE = (FLASH_SR_EOP | FLASH_SR_OPERR | FLASH_SR_PROGERR | FLASH_SR_WRPERR
+                      | FLASH_SR_PGAERR | FLASH_SR_SIZERR | FLASH_SR_PGSERR | FLASH_SR_MISERR
+                      | FLASH_SR_FASTERR | FLASH_SR_RDERR | FLASH_SR_OPTVERR)
+FLASH_SR_PROGRAM_ERRORS = (FLASH_SR_PROGERR | FLASH_SR_WRPERR | FLASH_SR_PGAERR | FLASH_SR_SIZERR
+                           | FLASH_SR_PGSERR | FLASH_SR_MISERR | FLASH_SR_FASTERR)
+"""The errors that stop a program or erase (RM0351 3.3.8: PGSERR is also raised when any of
+these, OPTVERR included, is still set when a new operation starts)."""
+FLASH_CR_PG, FLASH_CR_PER, FLASH_CR_MER1, FLASH_CR_PNB_POS = 1 << 0, 1 << 1, 1 << 2, 3
+FLASH_CR_PNB_MASK = 0xFF << 3
+FLASH_CR_BKER, FLASH_CR_STRT, FLASH_CR_OPTLOCK, FLASH_CR_LOCK = 1 << 11, 1 << 16, 1 << 30, 1 << 31
+FLASH_KEY1, FLASH_KEY2 = 0x4567_0123, 0xCDEF_89AB
+FLASH_RESET = {FLASH_ACR: 0x0000_0600, FLASH_SR: 0, FLASH_CR: 0xC000_0000, FLASH_OPTR: 0xFFEF_F8AA}
+FLASH_PAGE_ERASE_S = 0.022  # RM0351 / DS10198 tERASE: 22 ms typical per 2 KB page
+FLASH_DOUBLE_WORD_S = 81.69e-6  # DS10198 tprog: 81.7 us per double word
+
+# ---------------------------------------------------------------- GPIO (GPIO_TypeDef)
+GPIO_MODER, GPIO_OTYPER, GPIO_OSPEEDR, GPIO_PUPDR = 0x00, 0x04, 0x08, 0x0C
+GPIO_IDR, GPIO_ODR, GPIO_BSRR, GPIO_AFRL, GPIO_AFRH, GPIO_BRR = 0x10, 0x14, 0x18, 0x20, 0x24, 0x28
+GPIO_MODE_INPUT, GPIO_MODE_OUTPUT, GPIO_MODE_AF, GPIO_MODE_ANALOG = 0, 1, 2, 3
+GPIO_RESET = {
+    "A": {GPIO_MODER: 0xABFF_FFFF, GPIO_OSPEEDR: 0x0C00_0000, GPIO_PUPDR: 0x6400_0000},
+    "B": {GPIO_MODER: 0xFFFF_FEBF, GPIO_OSPEEDR: 0x0000_0000, GPIO_PUPDR: 0x0000_0100},
+    "C": {GPIO_MODER: 0xFFFF_FFFF, GPIO_OSPEEDR: 0x0000_0000, GPIO_PUPDR: 0x0000_0000},
+}
+"""RM0351 8.5: port A and B leave reset with their debug pins (JTAG/SWD) in alternate mode."""
+
+# ---------------------------------------------------------------- USART (USART_TypeDef)
+USART_CR1, USART_CR2, USART_CR3, USART_BRR = 0x00, 0x04, 0x08, 0x0C
+USART_RQR, USART_ISR, USART_ICR, USART_RDR, USART_TDR = 0x18, 0x1C, 0x20, 0x24, 0x28
+USART_CR1_UE, USART_CR1_RE, USART_CR1_TE = 1 << 0, 1 << 2, 1 << 3
+USART_CR1_RXNEIE, USART_CR1_TCIE, USART_CR1_TXEIE = 1 << 5, 1 << 6, 1 << 7
+USART_CR3_EIE, USART_CR3_DMAR, USART_CR3_DMAT = 1 << 0, 1 << 6, 1 << 7
+USART_ISR_FE, USART_ISR_NE, USART_ISR_ORE = 1 << 1, 1 << 2, 1 << 3
+USART_ISR_RXNE, USART_ISR_TC, USART_ISR_TXE = 1 << 5, 1 << 6, 1 << 7
+USART_ISR_TEACK, USART_ISR_REACK = 1 << 21, 1 << 22
+USART_ICR_ORECF, USART_ICR_TCCF = 1 << 3, 1 << 6
+USART_RQR_RXFRQ = 1 << 3
+USART_ISR_RESET = 0x0200_00C0  # RM0351 40.8.8: TXE and TC set (TCBGT too)
+
+# ---------------------------------------------------------------- DMA (DMA_TypeDef, DMA_Channel)
+DMA_ISR, DMA_IFCR = 0x00, 0x04
+DMA_CHANNEL_STRIDE = 0x14  # DMA1_Channel1_BASE = DMA1_BASE + 0x08, then 0x14 apart
+DMA_CCR, DMA_CNDTR, DMA_CPAR, DMA_CMAR = 0x08, 0x0C, 0x10, 0x14  # channel 1, + 0x14 * (n - 1)
+DMA_CSELR = 0xA8
+DMA_CCR_EN, DMA_CCR_TCIE, DMA_CCR_HTIE, DMA_CCR_TEIE = 1 << 0, 1 << 1, 1 << 2, 1 << 3
+DMA_CCR_DIR, DMA_CCR_CIRC, DMA_CCR_PINC, DMA_CCR_MINC = 1 << 4, 1 << 5, 1 << 6, 1 << 7
+DMA_CCR_PSIZE_POS, DMA_CCR_MSIZE_POS, DMA_CCR_MEM2MEM = 8, 10, 1 << 14
+DMA_ISR_GIF, DMA_ISR_TCIF, DMA_ISR_HTIF, DMA_ISR_TEIF = 1, 2, 4, 8  # << 4 * (channel - 1)
+DMA1_REQUESTS = {
+    (4, 2): "USART1_TX", (5, 2): "USART1_RX", (7, 2): "USART2_TX", (6, 2): "USART2_RX",
+}
+"""RM0351 table 41 (DMA1 requests for each channel): (channel, CxS) -> request."""
+
+# ---------------------------------------------------------------- TIM (TIM_TypeDef)
+TIM_CR1, TIM_DIER, TIM_SR, TIM_EGR = 0x00, 0x0C, 0x10, 0x14
+TIM_CCMR1, TIM_CCMR2, TIM_CCER, TIM_CNT, TIM_PSC, TIM_ARR = 0x18, 0x1C, 0x20, 0x24, 0x28, 0x2C
+TIM_CCR1 = 0x34  # CCR1..4 at 0x34, 0x38, 0x3C, 0x40
+TIM_CR1_CEN, TIM_CR1_ARPE = 1 << 0, 1 << 7
+TIM_DIER_UIE = 1 << 0
+TIM_SR_UIF = 1 << 0
+TIM_EGR_UG = 1 << 0
+TIM_OCM_PWM1 = 6  # OCxM = 110
+TIM_ARR_RESET = {TIM2_BASE: 0xFFFF_FFFF, TIM3_BASE: 0xFFFF}
+TIM_WIDTH = {TIM2_BASE: 32, TIM3_BASE: 16}
