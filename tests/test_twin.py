@@ -11,7 +11,8 @@ import pytest
 
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
-from eyes_of_gui.sim.config import EmulatorConfig
+from eyes_of_gui.protocol.codes import ErrorBits, SensorFlags
+from eyes_of_gui.sim.config import EmulatorConfig, FaultConfig
 
 pytest.importorskip("unicorn", reason="the board twin needs unicorn (pip install unicorn)")
 
@@ -79,3 +80,63 @@ def test_the_image_boots_and_answers_hello_ping_and_stop(image):
     assert not any(isinstance(x, m.StereoFrame) for x in host.run_ms(500))
     assert twin.board.machine.nvic.taken > 0  # USART2 receive and DMA interrupts ran
     assert twin.board.dma.transfers > 1000 and twin.board.dma.errors == 0
+
+
+def _frames(messages: list[m.Message]) -> list[m.StereoFrame]:
+    return [x for x in messages if isinstance(x, m.StereoFrame)]
+
+
+def test_every_pixel_is_read_valid_and_the_dump_starts_at_its_start_of_frame(image):
+    """Defect 1: a pixel was read once per 650 us slot and kept without Data_Valid; the
+    grabber gives one pixel per 667 us sensor frame, so some reads came back invalid."""
+    twin = NucleoTwin(EmulatorConfig(), image=image)
+    host = Host(twin)
+    frames = _frames(host.run_ms(1200))[1:]  # the first frame may have started before boot
+    assert len(frames) >= 4
+    for frame in frames:
+        for sensor in (frame.left, frame.right):
+            assert sensor.flags & SensorFlags.SOF_SEEN, frame.frame_id
+            assert sensor.flags & SensorFlags.ALL_VALID, frame.frame_id
+            assert not sensor.flags & SensorFlags.TIMEOUT
+    for sensor in twin.board.sensors:  # each pixel of the stream was taken once, in order
+        assert sensor.pixel_reads - sensor.invalid_pixel_reads >= 324 * len(frames)
+
+
+def test_the_attitude_comes_back_from_the_storm32_without_lost_bytes(image):
+    """Defect 2: USART1 was polled from the main loop while a pixel pair blocked it for
+    about 270 us; at 115200 baud a byte comes every 87 us, so replies were lost."""
+    twin = NucleoTwin(EmulatorConfig(), image=image)
+    host = Host(twin)
+    seen = host.run_ms(1500)
+    assert twin.board.storm32.commands[6] > 50  # CMD_GETDATAFIELDS asked for, about 100/s
+    assert twin.board.usart1.overruns == 0
+    attitudes = [x for x in seen if isinstance(x, m.Attitude)]
+    assert len(attitudes) > 50
+    statuses = [x for x in seen if isinstance(x, m.Status)]
+    assert statuses and not statuses[-1].error_bits & ErrorBits.IMU
+
+
+def test_an_unplugged_sensor_is_reported_and_its_frames_flagged(image):
+    """Defect 3: an unplugged sensor's SDIO floats to the pull-up and reads 0xFF, which passed
+    for SOF + Data_Valid + 63; nothing checked that the sensor was there."""
+    twin = NucleoTwin(EmulatorConfig(faults=FaultConfig(dead_sensor="left")), image=image)
+    host = Host(twin)
+    seen = host.run_ms(2500)
+    statuses = [x for x in seen if isinstance(x, m.Status)]
+    assert statuses[-1].error_bits & ErrorBits.SENSOR_LEFT
+    assert not statuses[-1].error_bits & ErrorBits.SENSOR_RIGHT
+    frames = _frames(seen)[1:]
+    assert frames
+    for frame in frames:
+        assert frame.left.flags & SensorFlags.TIMEOUT
+        assert not frame.left.flags & SensorFlags.ALL_VALID
+        assert frame.left.squal <= 159  # never the pull-up's 255
+        assert frame.right.flags & SensorFlags.ALL_VALID
+
+
+def test_the_sensor_port_keeps_the_datasheet_timings(image):
+    """No violation of tSWW, tSWR, tSRW/tSRR, tSRAD, power-up, and no SDIO contention: the MCU
+    drives SDIO only once the sensor has let it go (after SCK falls)."""
+    twin = NucleoTwin(EmulatorConfig(), image=image)
+    Host(twin).run_ms(800)
+    assert twin.sensor_violations() == {}

@@ -7,15 +7,21 @@
  * clocks the 8 data bits in, sampling after each rising edge. Registers used: Configuration
  * 0x00 (bit 0: force awake, LED always on), SQUAL 0x04, Pixel_Sum 0x07, Pixel_Data 0x08
  * (writing it restarts the pixel dump; each read gives the next pixel: bit 7 start of frame,
- * bit 6 data valid, bits 5..0 the value). A sensor answers when Configuration reads back the
- * force-awake bit written at start. SCK runs at 500 kHz (1 us half periods), well inside the
- * datasheet's limit. */
+ * bit 6 data valid, bits 5..0 the value; one pixel per sensor frame, so a read before the next
+ * frame has captured one comes back without Data_Valid and is repeated). A sensor is present
+ * when Configuration reads back the force-awake bit written at start; an absent one is not
+ * read (its reads fail at once) until a later check finds it. SCK runs at 500 kHz (1 us half
+ * periods), well inside the datasheet's limit. */
 #include "board.h"
 #include "stm32l476.h"
 
 #define REG_CONFIGURATION 0x00u
 #define REG_PIXEL_DATA 0x08u
 #define CONFIG_FORCE_AWAKE 0x01u
+#define CONFIG_RESET 0x80u
+#define PIXEL_VALID 0x40u
+#define POWER_UP_US 3100u
+#define PIXEL_TIMEOUT_US 2000u
 #define T_SRAD_US 100u
 #define T_SWW_US 100u
 #define T_SRR_US 1u
@@ -33,18 +39,24 @@ static const adns_pins PINS[2] = {
     {GPIOB, 3u, GPIOB, 5u},  /* right */
 };
 
+/* The MCU takes SDIO only after SCK has fallen: after a read the sensor holds D0 until then.
+ * The pin's output latch gets the bit first, so switching it to output makes no glitch. */
 static void clock_out(const adns_pins *p, uint8_t byte)
 {
-    gpio_mode(p->sdio_port, p->sdio_pin, GPIO_MODE_OUTPUT);
     for (int bit = 7; bit >= 0; bit--) {
         gpio_write(p->sck_port, p->sck_pin, 0);
         gpio_write(p->sdio_port, p->sdio_pin, (byte >> bit) & 1u);
+        if (bit == 7) {
+            gpio_mode(p->sdio_port, p->sdio_pin, GPIO_MODE_OUTPUT);
+        }
         board_delay_us(HALF_PERIOD_US);
         gpio_write(p->sck_port, p->sck_pin, 1);
         board_delay_us(HALF_PERIOD_US);
     }
 }
 
+/* SDIO is released while SCK is still high after the address's last bit; the sensor drives
+ * it from the next falling edge on. */
 static uint8_t clock_in(const adns_pins *p)
 {
     gpio_mode(p->sdio_port, p->sdio_pin, GPIO_MODE_INPUT);
@@ -67,11 +79,8 @@ static void write_register(unsigned sensor, uint8_t address, uint8_t value)
     board_delay_us(T_SWW_US);
 }
 
-int adns_read_register(unsigned sensor, uint8_t address)
+static uint8_t read_register(unsigned sensor, uint8_t address)
 {
-    if (sensor > 1u) {
-        return -1;
-    }
     const adns_pins *p = &PINS[sensor];
     clock_out(p, (uint8_t)(address & 0x7Fu));
     board_delay_us(T_SRAD_US);
@@ -80,6 +89,26 @@ int adns_read_register(unsigned sensor, uint8_t address)
     return value;
 }
 
+/* A sensor is there when Configuration reads back the force-awake bit written at start: an
+ * unplugged one's SDIO floats to the pull-up and reads 0xFF. */
+static uint8_t present[2];
+
+static int check_present(unsigned sensor)
+{
+    present[sensor] = read_register(sensor, REG_CONFIGURATION) == CONFIG_FORCE_AWAKE;
+    return present[sensor];
+}
+
+int adns_read_register(unsigned sensor, uint8_t address)
+{
+    if (sensor > 1u || !present[sensor]) {
+        return -1;
+    }
+    return read_register(sensor, address);
+}
+
+/* Power-up (datasheet): the serial port is usable POWER_UP_US after the supply is up, and a
+ * chip reset (Configuration bit 7) needs the same again; then force-awake, read back. */
 void adns_init(void)
 {
     for (unsigned s = 0; s < 2u; s++) {
@@ -87,23 +116,52 @@ void adns_init(void)
         gpio_write(p->sck_port, p->sck_pin, 1);
         gpio_mode(p->sck_port, p->sck_pin, GPIO_MODE_OUTPUT);
         GPIO_PUPDR(p->sdio_port) |= 1u << (2u * p->sdio_pin); /* pull-up while released */
+    }
+    while (board_now_us() < POWER_UP_US) {
+    }
+    for (unsigned s = 0; s < 2u; s++) {
+        write_register(s, REG_CONFIGURATION, CONFIG_RESET);
+    }
+    board_delay_us(POWER_UP_US);
+    for (unsigned s = 0; s < 2u; s++) {
         write_register(s, REG_CONFIGURATION, CONFIG_FORCE_AWAKE);
+        (void)check_present(s);
     }
 }
 
 int adns_alive(unsigned sensor)
 {
-    return adns_read_register(sensor, REG_CONFIGURATION) == (int)CONFIG_FORCE_AWAKE;
+    if (sensor > 1u) {
+        return 0;
+    }
+    if (!present[sensor]) { /* plugged in (again): set it up before asking */
+        write_register(sensor, REG_CONFIGURATION, CONFIG_FORCE_AWAKE);
+    }
+    return check_present(sensor);
 }
 
 void adns_begin_frame(unsigned sensor)
 {
-    write_register(sensor, REG_PIXEL_DATA, 0x00u);
+    if (present[sensor]) {
+        write_register(sensor, REG_PIXEL_DATA, 0x00u);
+    }
 }
 
+/* The grabber holds one pixel per sensor frame (1500 frames/s), from the first frame after
+ * the previous read: read until Data_Valid, for at most PIXEL_TIMEOUT_US (three frames). */
 int adns_read_pixel(unsigned sensor)
 {
-    return adns_read_register(sensor, REG_PIXEL_DATA);
+    if (sensor > 1u || !present[sensor]) {
+        return -1;
+    }
+    uint32_t start = board_micros();
+    do {
+        uint8_t value = read_register(sensor, REG_PIXEL_DATA);
+        if (value & PIXEL_VALID) {
+            return value;
+        }
+    } while (board_micros() - start < PIXEL_TIMEOUT_US);
+    return -1;
 }
 
 void adns_reset(unsigned sensor)

@@ -3,7 +3,8 @@
  * Clock: HSI16 -> PLL (M 1, N 10, R 2) = 80 MHz SYSCLK, flash at 4 wait states with prefetch
  * and caches (RM0351 3.3.3: range 1, 80 MHz needs 4 WS). Time: TIM2 counts microseconds
  * (prescaler 80), its overflow every 2^32 us extends it to 64 bit. The main loop hands the
- * host's bytes to the core, runs what is due, and polls the STorM32 link. */
+ * host's bytes to the core, runs what is due, checks twice a second that both sensors answer
+ * (the core reports a missing one in STATUS) and serves the STorM32 link. */
 #include "board.h"
 
 #include "eyes/eyes.h"
@@ -63,12 +64,19 @@ uint64_t board_now_us(void)
     return ((uint64_t)high << 32) | low;
 }
 
+uint32_t board_micros(void)
+{
+    return TIM_CNT(TIM2);
+}
+
 void board_delay_us(uint32_t us)
 {
     uint32_t start = TIM_CNT(TIM2);
     while (TIM_CNT(TIM2) - start < us) {
     }
 }
+
+#define SENSOR_CHECK_PERIOD_US 500000u
 
 static eyes_core core;
 static struct eyes_port port;
@@ -89,12 +97,17 @@ int main(void)
     };
     eyes_init(&core, &config, &port);
     uint8_t received[64];
+    uint64_t next_check_us = 0;
     for (;;) {
         size_t n = host_uart_read(received, sizeof received);
         if (n) {
             eyes_receive(&core, board_now_us() * 1000u, received, n);
         }
         eyes_poll(&core);
+        if (board_now_us() >= next_check_us) { /* a sensor unplugged or plugged in */
+            eyes_check_sensors(&core, board_now_us() * 1000u);
+            next_check_us = board_now_us() + SENSOR_CHECK_PERIOD_US;
+        }
         storm32_poll(board_now_us());
         gpio_write(GPIOA, 5, eyes_mode(&core) != 0);
     }

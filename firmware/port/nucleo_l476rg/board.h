@@ -23,6 +23,7 @@
 void board_clock_80mhz(void);
 void board_time_init(void);
 uint64_t board_now_us(void);
+uint32_t board_micros(void); /* the low 32 bits of board_now_us, for short intervals */
 void board_delay_us(uint32_t us);
 
 /* host link (uart_host.c) */
@@ -53,6 +54,7 @@ void storm32_zero_attitude(void);
 void DMA1_Channel7_IRQHandler(void);
 void TIM2_IRQHandler(void);
 void USART2_IRQHandler(void);
+void USART1_IRQHandler(void);
 
 /* parameter flash (flash_store.c): the last page, as stm32l476rg.ld keeps it free */
 #define PARAMS_PAGE_ADDRESS 0x080FF800u

@@ -47,5 +47,6 @@ __attribute__((section(".isr_vector"), used)) static const vector VECTORS[16 + I
     [12] = Default_Handler, [14] = Default_Handler, [15] = Default_Handler,
     [16 + IRQ_DMA1_CH7] = DMA1_Channel7_IRQHandler,
     [16 + IRQ_TIM2] = TIM2_IRQHandler,
+    [16 + IRQ_USART1] = USART1_IRQHandler,
     [16 + IRQ_USART2] = USART2_IRQHandler,
 };

@@ -88,6 +88,7 @@
 #define USART_CR1_RE (1u << 2)
 #define USART_CR1_TE (1u << 3)
 #define USART_CR1_RXNEIE (1u << 5)
+#define USART_CR1_TXEIE (1u << 7)
 #define USART_CR3_DMAT (1u << 7)
 #define USART_ISR_ORE (1u << 3)
 #define USART_ISR_RXNE (1u << 5)
@@ -136,6 +137,7 @@
 #define SCB_CPACR REG(0xE000ED88u)
 #define IRQ_DMA1_CH7 17u
 #define IRQ_TIM2 28u
+#define IRQ_USART1 37u
 #define IRQ_USART2 38u
 
 static inline void nvic_enable(uint32_t irq)

@@ -8,7 +8,12 @@
  * acc and angles (0.01 deg), and keeps the newest. Settings: CMD_SETPARAMETER with the
  * parameter numbers of STORM32_PARAMETER below; those depend on the STorM32 firmware version,
  * so they are 0xFFFF (not sent) until the bring-up checklist has filled them in from the
- * STorM32 GUI. CALIBRATE zeroes the attitude here: the angles at that moment become 0. */
+ * STorM32 GUI. CALIBRATE zeroes the attitude here: the angles at that moment become 0.
+ * The link is interrupt-driven both ways (USART1 has a one-byte data register and no FIFO, and
+ * a pixel pair blocks the main loop for about 270 us while a byte comes every 87 us): the
+ * RXNE interrupt puts each byte in a 256-byte ring that storm32_poll parses, the TXE
+ * interrupt sends the commands queued in a 128-byte ring. An overrun (ORE) is counted and the
+ * frame being parsed dropped; the attitude goes stale after 100 ms (the core's IMU error). */
 #include "board.h"
 #include "stm32l476.h"
 
@@ -31,6 +36,14 @@ static const uint16_t STORM32_PARAMETER[3][4] = {
 #define MOTOR_USAGE_DISABLED 3u
 
 static const unsigned PWM_CHANNEL[3] = {1u, 2u, 3u}; /* pitch PA6, roll PA7, yaw PB0 */
+
+#define RX_SIZE 256u
+#define TX_SIZE 128u
+static uint8_t rx_ring[RX_SIZE];
+static volatile size_t rx_head, rx_tail;
+static uint8_t tx_ring[TX_SIZE];
+static volatile size_t tx_head, tx_tail;
+static volatile uint32_t overruns;
 
 static struct {
     int16_t gyro[3], accel[3];
@@ -63,7 +76,33 @@ void storm32_init(void)
     gpio_af(GPIOA, 9, 7u);
     gpio_af(GPIOA, 10, 7u);
     USART_BRR(USART1) = (SYSCLK_HZ + STORM32_BAUD / 2u) / STORM32_BAUD;
-    USART_CR1(USART1) = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE;
+    USART_CR1(USART1) = USART_CR1_UE | USART_CR1_TE | USART_CR1_RE | USART_CR1_RXNEIE;
+    nvic_enable(IRQ_USART1);
+}
+
+void USART1_IRQHandler(void)
+{
+    uint32_t isr = USART_ISR(USART1);
+    if (isr & USART_ISR_ORE) {
+        USART_ICR(USART1) = USART_ISR_ORE;
+        overruns++;
+    }
+    if (isr & USART_ISR_RXNE) {
+        uint8_t byte = (uint8_t)USART_RDR(USART1);
+        size_t next = (rx_head + 1u) % RX_SIZE;
+        if (next != rx_tail) {
+            rx_ring[rx_head] = byte;
+            rx_head = next;
+        }
+    }
+    if ((USART_CR1(USART1) & USART_CR1_TXEIE) && (isr & USART_ISR_TXE)) {
+        if (tx_tail == tx_head) {
+            USART_CR1(USART1) &= ~USART_CR1_TXEIE;
+        } else {
+            USART_TDR(USART1) = tx_ring[tx_tail];
+            tx_tail = (tx_tail + 1u) % TX_SIZE;
+        }
+    }
 }
 
 void storm32_set_angle(unsigned axis, double angle_deg, double range_deg)
@@ -98,14 +137,21 @@ static void send_command(uint8_t command, const uint8_t *data, uint8_t length)
     uint16_t crc = crc_x25(frame, 2u + length);
     frame[2 + length] = (uint8_t)crc;
     frame[3 + length] = (uint8_t)(crc >> 8);
-    while (!(USART_ISR(USART1) & USART_ISR_TXE)) {
+    size_t used = (tx_head + TX_SIZE - tx_tail) % TX_SIZE;
+    if (used + 5u + length >= TX_SIZE) {
+        return; /* the link is stalled: the next request comes in 10 ms */
     }
-    USART_TDR(USART1) = 0xFAu;
+    size_t head = tx_head;
+    tx_ring[head] = 0xFAu;
+    head = (head + 1u) % TX_SIZE;
     for (size_t i = 0; i < 4u + length; i++) {
-        while (!(USART_ISR(USART1) & USART_ISR_TXE)) {
-        }
-        USART_TDR(USART1) = frame[i];
+        tx_ring[head] = frame[i];
+        head = (head + 1u) % TX_SIZE;
     }
+    tx_head = head; /* then the interrupt may take the bytes */
+    __asm volatile("cpsid i" ::: "memory");
+    USART_CR1(USART1) |= USART_CR1_TXEIE;
+    __asm volatile("cpsie i" ::: "memory");
 }
 
 static int16_t le16(const uint8_t *p)
@@ -133,13 +179,14 @@ static void take_frame(uint64_t now_us)
 
 void storm32_poll(uint64_t now_us)
 {
-    while (USART_ISR(USART1) & (USART_ISR_RXNE | USART_ISR_ORE)) {
-        if (USART_ISR(USART1) & USART_ISR_ORE) {
-            USART_ICR(USART1) = USART_ISR_ORE;
-            link.length = 0;
-            continue;
-        }
-        uint8_t byte = (uint8_t)USART_RDR(USART1);
+    static uint32_t overruns_seen;
+    if (overruns != overruns_seen) { /* bytes were lost: the frame being parsed is broken */
+        overruns_seen = overruns;
+        link.length = 0;
+    }
+    while (rx_tail != rx_head) {
+        uint8_t byte = rx_ring[rx_tail];
+        rx_tail = (rx_tail + 1u) % RX_SIZE;
         if (link.length == 0) {
             link.length = byte == 0xFBu ? 1u : 0u; /* wait for the start sign */
             continue;

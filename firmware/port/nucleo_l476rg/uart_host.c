@@ -66,17 +66,23 @@ size_t host_uart_backlog(void)
     return (tx_head + TX_SIZE - tx_tail) % TX_SIZE;
 }
 
+/* The main loop is the only writer of tx_head and the DMA interrupt the only writer of
+ * tx_tail, so the copy runs with interrupts on (a whole frame copied with them off took
+ * longer than a byte time of USART1 and USART2, which have no FIFO); only starting the DMA
+ * is done with them off, a few instructions. */
 void host_uart_write(const uint8_t *data, size_t length)
 {
-    __asm volatile("cpsid i" ::: "memory");
     size_t room = TX_SIZE - 1u - host_uart_backlog();
     if (length > room) {
         length = room; /* the core checks the backlog first: never reached */
     }
+    size_t head = tx_head;
     for (size_t i = 0; i < length; i++) {
-        tx_ring[tx_head] = data[i];
-        tx_head = (tx_head + 1u) % TX_SIZE;
+        tx_ring[head] = data[i];
+        head = (head + 1u) % TX_SIZE;
     }
+    tx_head = head;
+    __asm volatile("cpsid i" ::: "memory");
     tx_kick();
     __asm volatile("cpsie i" ::: "memory");
 }
