@@ -91,7 +91,10 @@ int main(void)
     storm32_init();
     const eyes_config config = {
         .width = 18, .height = 18,
-        .t1_ns = 50000u, .t2_ns = 600000u, .t3_ns = 700000u, /* the paper's Table I */
+        /* t1 and t3 are the paper's Table I; a pixel every 670 us instead of its 650 because
+         * the sensor's grabber gives one pixel per 667 us frame (1500 frames/s): at 650 the
+         * readout fell 4.6 ms behind in every frame and never caught up. */
+        .t1_ns = 50000u, .t2_ns = 620000u, .t3_ns = 700000u,
         .protocol_minor = 1, .power_on_mode = 1, /* STREAMING, as the paper's platform */
         .firmware_version = "eyes-of-nucleo 1.1", .device_name = "Eyes OF NUCLEO-L476RG",
     };
