@@ -16,18 +16,26 @@ from eyes_of_gui.sim.config import EmulatorConfig, FaultConfig
 
 pytest.importorskip("unicorn", reason="the board twin needs unicorn (pip install unicorn)")
 
+from eyes_of_gui.conformance.report import FAIL
+from eyes_of_gui.conformance.runner import run
+from eyes_of_gui.protocol.transports import open_transport
 from eyes_of_gui.sim.twin.image import TwinUnavailableError, nucleo_image
 from eyes_of_gui.sim.twin.platform import NucleoTwin
 
 NS_PER_MS = 1_000_000
+try:
+    IMAGE = nucleo_image()
+except TwinUnavailableError as error:
+    pytest.skip(str(error), allow_module_level=True)
+BOUNDED_RULES = ("H-1", "H-2", "H-3", "A-1", "A-2", "A-3", "A-4", "A-5", "F-2", "Q-1", "M-1",
+                 "M-5", "P-4")
+"""The conformance rules the suite checks on the twin (the whole tester takes about a minute
+of CPU: README)."""
 
 
 @pytest.fixture(scope="module")
 def image() -> bytes:
-    try:
-        return nucleo_image()
-    except TwinUnavailableError as error:
-        pytest.skip(str(error))
+    return IMAGE
 
 
 class Host:
@@ -140,3 +148,13 @@ def test_the_sensor_port_keeps_the_datasheet_timings(image):
     twin = NucleoTwin(EmulatorConfig(), image=image)
     Host(twin).run_ms(800)
     assert twin.sensor_violations() == {}
+
+
+def test_the_conformance_tester_passes_the_twin(image):
+    port = open_transport("emulator://?board=nucleo&speed=max")
+    try:
+        report = run(port, name="board twin", only=BOUNDED_RULES)
+    finally:
+        port.close()
+    assert not [r.rule_id for r in report.results if r.outcome == FAIL]
+    assert {r.rule_id for r in report.results} >= set(BOUNDED_RULES)

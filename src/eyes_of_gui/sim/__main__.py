@@ -59,6 +59,9 @@ def _experiment_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=1, metavar="N")
     parser.add_argument("--quick", action="store_true",
                         help="shorter run (fewer frames, fewer speeds) for smoke tests")
+    parser.add_argument("--board", choices=("model", "nucleo"), default="model",
+                        help="nucleo: the frame timing of the real NUCLEO image on the board "
+                             "twin (timing only, without the latency)")
     parser.add_argument("--no-plot", action="store_true", help="write the CSV files only")
     parser.add_argument("--check", action="store_true",
                         help="exit with status 1 if a figure is outside its tolerance")
@@ -125,7 +128,7 @@ def run_experiment(argv: Sequence[str]) -> int:
         print(f"eyes-of-emulator: cannot write results to {args.out}: {exc.strerror}",
               file=sys.stderr)
         return 1
-    result = experiments.run(args.name, seed=args.seed, quick=args.quick)
+    result = experiments.run(args.name, seed=args.seed, quick=args.quick, board=args.board)
     try:
         written = result.write_csv(args.out)
         if not args.no_plot:

@@ -75,7 +75,10 @@ def _rhombus(figure: Figure, result: ExperimentResult) -> None:
 
 def _timing(figure: Figure, result: ExperimentResult) -> None:
     frames = result.series["frames"].columns
-    acq_axes, latency_axes = figure.subplots(2, 1)
+    if "latency" not in result.series:  # the board twin: the frame timing only
+        acq_axes, latency_axes = figure.subplots(1, 1), None
+    else:
+        acq_axes, latency_axes = figure.subplots(2, 1)
     acq = _panel(acq_axes, "Frame acquisition time (STEREO_FRAME end - start; paper "
                  f"{PAPER_FRAME_MS:g} ms)", "frame", "time (ms)")
     acquisition_ms = np.round((frames["t_end_s"] - frames["t_start_s"]) * 1e6) / 1e3
@@ -83,6 +86,8 @@ def _timing(figure: Figure, result: ExperimentResult) -> None:
              color=COLOURS[0])
     acq.axhline(PAPER_FRAME_MS, color=COLOURS[1], linestyle="--")
     acq.set_ylim(200.0, 220.0)
+    if latency_axes is None:
+        return
     lat = result.series["latency"].columns
     plot = _panel(latency_axes, "Tracked step of a light source, paper profile (paper latency "
                   "450 ms; vertical: the mean latency over event phases)",

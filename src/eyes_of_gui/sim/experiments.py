@@ -302,20 +302,23 @@ def _latency_run(seed: int, control: str, scene: str, phase: float, step_deg: fl
 
 
 def run_timing(seed: int = 1, frames: int = 30, step_deg: float = LATENCY_STEP_DEG,
-               phases: int = LATENCY_PHASES) -> ExperimentResult:
+               phases: int = LATENCY_PHASES, board: str = "model") -> ExperimentResult:
     """Frame time and rate from STEREO_FRAME timestamps; the end-to-end latency of a tracked
     step (docs/tracking.md, "Latency"): a light source jumps ``step_deg`` at ``phases``
     moments spread over a frame period; for each, the time from the jump until the IMU yaw has
     made 63 % of the correction the law commanded for it (the first FLOW report after the jump
     with a correction over 10 % of the step), averaged; in the paper profile (TRACK_CONTROL 0,
     the STorM32's 40 deg/s RC speed limit) on a light source and a person, and in the
-    predictive one on a person (``LATENCY_CASES``)."""
+    predictive one on a person (``LATENCY_CASES``). ``board="nucleo"`` measures the frame time
+    and rate on the board twin (the real NUCLEO image, sim/twin) and leaves the latency out."""
     frame_s = EmulatorConfig(seed=seed).sensor_timing().frame_s
     config = EmulatorConfig(seed=seed, mode="tracking",
                             scene=SceneOptions(name="sun", path="step", amplitude_deg=step_deg))
+    if board != "model":
+        config = EmulatorConfig(seed=seed, board=board)
     result = ExperimentResult("timing", "Acquisition timing and latency (Table I, eq. 15-16, "
                               "Table II)", config=config.to_query())
-    session = _Session(EmulatorConfig(seed=seed))
+    session = _Session(EmulatorConfig(seed=seed, board=board))
     session.run(frames * frame_s)
     rows = np.array(session.frames, dtype=np.float64)
     starts_s, ends_s = rows[:, 1] * 1e-6, rows[:, 2] * 1e-6
@@ -328,7 +331,7 @@ def run_timing(seed: int = 1, frames: int = 30, step_deg: float = LATENCY_STEP_D
     ]
     grid = (np.arange(phases) + 0.5) / phases
     per_phase: dict[str, np.ndarray] = {"phase": grid}
-    for control, scene in LATENCY_CASES:
+    for control, scene in LATENCY_CASES if board == "model" else ():
         runs = [_latency_run(seed, control, scene, float(phase), step_deg) for phase in grid]
         latency = np.array([r[0] for r in runs]) * 1000
         to_step = np.array([r[1] for r in runs]) * 1000
@@ -547,10 +550,16 @@ RUNNERS: dict[str, Callable[..., ExperimentResult]] = {
 }
 
 
-def run(name: str, seed: int = 1, quick: bool = False) -> ExperimentResult:
-    """Run experiment ``name`` (one of ``NAMES``); ``quick`` shortens it for smoke tests."""
+def run(name: str, seed: int = 1, quick: bool = False, board: str = "model") -> ExperimentResult:
+    """Run experiment ``name`` (one of ``NAMES``); ``quick`` shortens it for smoke tests;
+    ``board="nucleo"`` runs the frame timing on the board twin (timing only)."""
     if name not in RUNNERS:
         raise ValueError(f"unknown experiment {name!r} (known: {', '.join(NAMES)})")
+    if board != "model" and name != "timing":
+        raise ValueError(f"experiment {name} runs on the emulator's model only; "
+                         "board=nucleo measures the timing experiment")
+    if name == "timing" and board != "model":
+        return run_timing(seed, frames=14 if quick else 30, board=board)
     if name == "track":
         return run_track(seed, quick=quick)
     if name == "timing":
