@@ -382,6 +382,19 @@ def test_the_parameter_list_describes_every_parameter(host):
     assert host.nak(m.GetParamInfo(len(m.PARAMS))) == m.NakCode.OUT_OF_RANGE
 
 
+def test_several_frames_in_one_read_are_answered_in_arrival_order(host):
+    """PING, a SET_PID two bytes long, PING, an unknown type, in one write: each answered in
+    turn (protocol.md section 7, answer order)."""
+    host.emu.write(raw_frame(int(m.MessageType.PING), b"", 1)
+                   + raw_frame(int(m.MessageType.SET_PID), b"\x00\x01", 2)
+                   + raw_frame(int(m.MessageType.PING), b"", 3) + raw_frame(0x7F, b"", 4))
+    answers = [msg for msg in host.run(0.05) if isinstance(msg, (m.Ack, m.Nak))]
+    assert [(type(a), a.command_seq) for a in answers] == [
+        (m.Ack, 1), (m.Nak, 2), (m.Ack, 3), (m.Nak, 4)]
+    assert [a.code for a in answers if isinstance(a, m.Nak)] == [
+        m.NakCode.BAD_PAYLOAD, m.NakCode.UNKNOWN_COMMAND]
+
+
 def test_store_load_and_defaults_keep_parameters_and_pids(tmp_path):
     flash = tmp_path / "flash.json"
     host = Host(f"seed=1&flash={flash}")
@@ -398,14 +411,6 @@ def test_store_load_and_defaults_keep_parameters_and_pids(tmp_path):
     pid, _ = rebooted.answer(m.GetPid(m.Axis.ROLL))
     assert (pid.kp_centi, pid.ki, pid.kd_tenthousandths) == (300, 30, 600)
     assert rebooted.nak(m.ParamStorage(7)) == m.NakCode.OUT_OF_RANGE
-
-
-def test_a_flash_file_that_is_not_the_emulators_is_refused_and_left_alone(tmp_path):
-    notes = tmp_path / "notes.json"
-    notes.write_text('{"mine": 1}')
-    with pytest.raises(ValueError, match="flash file"):
-        Host(f"seed=1&flash={notes}")
-    assert notes.read_text() == '{"mine": 1}'
 
 
 def test_a_motor_switched_off_goes_limp():

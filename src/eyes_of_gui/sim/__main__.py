@@ -59,7 +59,7 @@ def _experiment_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=1, metavar="N")
     parser.add_argument("--quick", action="store_true",
                         help="shorter run (fewer frames, fewer speeds) for smoke tests")
-    parser.add_argument("--board", choices=("model", "nucleo"), default="model",
+    parser.add_argument("--board", choices=("host", "nucleo"), default="host",
                         help="nucleo: the frame timing of the real NUCLEO image on the board "
                              "twin (timing only, without the latency)")
     parser.add_argument("--no-plot", action="store_true", help="write the CSV files only")

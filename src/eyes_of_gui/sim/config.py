@@ -83,11 +83,9 @@ class FaultConfig:
 
 
 PROTOCOL_VERSIONS = ("1.1", "1.0")
-FIRMWARES = ("python", "c")
-BOARDS = ("model", "nucleo")
-"""``board``: the emulator's own device (``firmware`` picks its code) or the NUCLEO twin, which
-runs the real NUCLEO-L476RG image on an emulated STM32L476 (sim/twin)."""
-"""``firmware``: the Python model (sim/firmware) or the C core of firmware/ (sim/cfirmware)."""
+BOARDS = ("host", "nucleo")
+"""``board``: the C core on the host port (the emulator's device) or the NUCLEO twin, which runs
+the real NUCLEO-L476RG image on an emulated STM32L476 (sim/twin)."""
 
 
 @dataclass(frozen=True)
@@ -110,10 +108,9 @@ class EmulatorConfig:
     """The protocol version the firmware answers as: "1.1", or "1.0" as an older board."""
     flash: str | None = None
     """File that keeps the parameter flash across runs (None: in memory)."""
-    firmware: str = "python"
-    """Which firmware runs the device: "python" (the model) or "c" (the C core)."""
-    board: str = "model"
-    """"model": the emulator's device; "nucleo": the board twin running the NUCLEO image."""
+    board: str = "host"
+    """"host": the C core built for the host; "nucleo": the board twin running the NUCLEO
+    image."""
 
     @property
     def protocol_minor(self) -> int:
@@ -337,12 +334,10 @@ OPTIONS: tuple[Option, ...] = (
     Option("flash", _optional(str), ("flash",),
            "file that keeps what PARAM_STORAGE STORE writes across runs (default: in memory)",
            "FILE"),
-    Option("firmware", _choice(FIRMWARES), ("firmware",),
-           "the device's firmware: python (the model) or c (the C core of firmware/, built "
-           "with the system C compiler)", "python|c"),
     Option("board", _choice(BOARDS), ("board",),
-           "model (the emulator's device) or nucleo: the real NUCLEO-L476RG image on an "
-           "emulated STM32L476 with its sensors and gimbal (needs the ARM tools)", "model|nucleo"),
+           "host (the C core on the host, the emulator's device) or nucleo: the real "
+           "NUCLEO-L476RG image on an emulated STM32L476 with its sensors and gimbal (needs the "
+           "ARM tools)", "host|nucleo"),
     Option("speed", _speed, ("speed",),
            "device seconds per wall-clock second for real-time hosts; max: as fast as read",
            "X|max"),

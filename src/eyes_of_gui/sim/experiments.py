@@ -33,10 +33,10 @@ from eyes_of_gui.analysis.step_fit import fit_first_order
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
 from eyes_of_gui.sim.camera import FOV_DEG
+from eyes_of_gui.sim.cfirmware.binding import RC_PERIOD_NS
 from eyes_of_gui.sim.config import EmulatorConfig
 from eyes_of_gui.sim.core import NS_PER_S, build_platform
 from eyes_of_gui.sim.experiment_result import ExperimentResult, Figure, Series
-from eyes_of_gui.sim.firmware.control import RC_PERIOD_NS
 from eyes_of_gui.sim.gimbal import GimbalAxis
 from eyes_of_gui.sim.scene import SceneOptions
 from eyes_of_gui.sim.targets import rhombus_offsets
@@ -302,7 +302,7 @@ def _latency_run(seed: int, control: str, scene: str, phase: float, step_deg: fl
 
 
 def run_timing(seed: int = 1, frames: int = 30, step_deg: float = LATENCY_STEP_DEG,
-               phases: int = LATENCY_PHASES, board: str = "model") -> ExperimentResult:
+               phases: int = LATENCY_PHASES, board: str = "host") -> ExperimentResult:
     """Frame time and rate from STEREO_FRAME timestamps; the end-to-end latency of a tracked
     step (docs/tracking.md, "Latency"): a light source jumps ``step_deg`` at ``phases``
     moments spread over a frame period; for each, the time from the jump until the IMU yaw has
@@ -314,7 +314,7 @@ def run_timing(seed: int = 1, frames: int = 30, step_deg: float = LATENCY_STEP_D
     frame_s = EmulatorConfig(seed=seed).sensor_timing().frame_s
     config = EmulatorConfig(seed=seed, mode="tracking",
                             scene=SceneOptions(name="sun", path="step", amplitude_deg=step_deg))
-    if board != "model":
+    if board != "host":
         config = EmulatorConfig(seed=seed, board=board)
     result = ExperimentResult("timing", "Acquisition timing and latency (Table I, eq. 15-16, "
                               "Table II)", config=config.to_query())
@@ -331,7 +331,7 @@ def run_timing(seed: int = 1, frames: int = 30, step_deg: float = LATENCY_STEP_D
     ]
     grid = (np.arange(phases) + 0.5) / phases
     per_phase: dict[str, np.ndarray] = {"phase": grid}
-    for control, scene in LATENCY_CASES if board == "model" else ():
+    for control, scene in LATENCY_CASES if board == "host" else ():
         runs = [_latency_run(seed, control, scene, float(phase), step_deg) for phase in grid]
         latency = np.array([r[0] for r in runs]) * 1000
         to_step = np.array([r[1] for r in runs]) * 1000
@@ -550,15 +550,15 @@ RUNNERS: dict[str, Callable[..., ExperimentResult]] = {
 }
 
 
-def run(name: str, seed: int = 1, quick: bool = False, board: str = "model") -> ExperimentResult:
+def run(name: str, seed: int = 1, quick: bool = False, board: str = "host") -> ExperimentResult:
     """Run experiment ``name`` (one of ``NAMES``); ``quick`` shortens it for smoke tests;
     ``board="nucleo"`` runs the frame timing on the board twin (timing only)."""
     if name not in RUNNERS:
         raise ValueError(f"unknown experiment {name!r} (known: {', '.join(NAMES)})")
-    if board != "model" and name != "timing":
-        raise ValueError(f"experiment {name} runs on the emulator's model only; "
+    if board != "host" and name != "timing":
+        raise ValueError(f"experiment {name} runs on the host build only; "
                          "board=nucleo measures the timing experiment")
-    if name == "timing" and board != "model":
+    if name == "timing" and board != "host":
         return run_timing(seed, frames=14 if quick else 30, board=board)
     if name == "track":
         return run_track(seed, quick=quick)
