@@ -158,3 +158,19 @@ def test_the_conformance_tester_passes_the_twin(image):
         port.close()
     assert not [r.rule_id for r in report.results if r.outcome == FAIL]
     assert {r.rule_id for r in report.results} >= set(BOUNDED_RULES)
+
+
+def test_store_writes_the_parameter_page_of_a_virgin_part_and_load_reads_it_back(image):
+    """A virgin STM32L476 leaves its first power-on with FLASH_SR.OPTVERR set; an erase or a
+    program started with it set fails with PGSERR (RM0351 3.3.8), so it must be cleared."""
+    twin = NucleoTwin(EmulatorConfig(), image=image)
+    host = Host(twin)
+    host.run_ms(300)
+    host.command(m.SetParam(m.ParamId.SPEED_LIMIT_DPS, 25))
+    stored = host.command(m.ParamStorage(m.StorageAction.STORE), within_ms=200)
+    assert isinstance(_answer(stored, host.seq), m.Ack)
+    assert twin.board.flash.erases == 1 and twin.board.flash.programs > 2
+    host.command(m.SetParam(m.ParamId.SPEED_LIMIT_DPS, 40))
+    assert isinstance(_answer(host.command(m.ParamStorage(m.StorageAction.LOAD)), host.seq), m.Ack)
+    seen = host.command(m.GetParam(m.ParamId.SPEED_LIMIT_DPS))
+    assert next(x for x in seen if isinstance(x, m.ParamValue)).value == 25

@@ -5,7 +5,11 @@
  * after a page erase (RM0351 3.3.6-3.3.7). A blank page (length 0xFFFFFFFF) reads as no
  * record. Wear: each STORE erases the page once; the L476's flash is rated for 10 000 cycles,
  * so a user who stores ten times a day has years before it wears. The erase stalls reads from
- * bank 2 only; the program runs from bank 1, so acquisition goes on (the answer waits). */
+ * bank 2 only; the program runs from bank 1, so acquisition goes on (the answer waits).
+ * Before the first operation the status flags left from earlier are cleared: a virgin part
+ * leaves its first power-on with OPTVERR set, and an erase started with any error flag set
+ * fails with PGSERR (RM0351 3.3.8). The data cache is off during erase and program and reset
+ * after (RM0351 3.3.4: it could keep the page's old contents). */
 #include "board.h"
 #include "stm32l476.h"
 
@@ -55,13 +59,15 @@ int flash_store_write(const uint8_t *buf, size_t length)
     }
     FLASH_KEYR = FLASH_KEY1;
     FLASH_KEYR = FLASH_KEY2;
-    int result = wait_ready();
-    if (result == 0) {
-        FLASH_CR = FLASH_CR_PER | FLASH_CR_BKER | FLASH_CR_PNB(BANK2_PAGE);
-        FLASH_CR |= FLASH_CR_STRT;
-        result = wait_ready();
-        FLASH_CR = 0;
+    while (FLASH_SR & FLASH_SR_BSY) {
     }
+    FLASH_SR = FLASH_SR_ERRORS | FLASH_SR_EOP; /* stale flags, OPTVERR of a virgin part */
+    uint32_t acr = FLASH_ACR;
+    FLASH_ACR = acr & ~FLASH_ACR_DCEN;
+    FLASH_CR = FLASH_CR_PER | FLASH_CR_BKER | FLASH_CR_PNB(BANK2_PAGE);
+    FLASH_CR |= FLASH_CR_STRT;
+    int result = wait_ready();
+    FLASH_CR = 0;
     if (result == 0) {
         result = program_double_word(0, (uint32_t)length, 0xFFFFFFFFu);
     }
@@ -72,5 +78,10 @@ int flash_store_write(const uint8_t *buf, size_t length)
         result = program_double_word((uint32_t)(8u + offset), words[0], words[1]);
     }
     FLASH_CR = FLASH_CR_LOCK;
+    if (acr & FLASH_ACR_DCEN) {
+        FLASH_ACR = (acr & ~FLASH_ACR_DCEN) | FLASH_ACR_DCRST;
+        FLASH_ACR = acr & ~FLASH_ACR_DCEN;
+        FLASH_ACR = acr;
+    }
     return result;
 }
