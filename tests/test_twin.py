@@ -174,3 +174,16 @@ def test_store_writes_the_parameter_page_of_a_virgin_part_and_load_reads_it_back
     assert isinstance(_answer(host.command(m.ParamStorage(m.StorageAction.LOAD)), host.seq), m.Ack)
     seen = host.command(m.GetParam(m.ParamId.SPEED_LIMIT_DPS))
     assert next(x for x in seen if isinstance(x, m.ParamValue)).value == 25
+
+
+def test_transmission_goes_on_after_a_dma_transfer_error(image):
+    """A transfer error disables the DMA channel (RM0351 11.4.7); the host link must restart
+    it instead of waiting for a transfer-complete that never comes."""
+    twin = NucleoTwin(EmulatorConfig(), image=image)
+    host = Host(twin)
+    host.run_ms(400)
+    twin.board.dma.fail_next_transfer()
+    host.run_ms(100)
+    assert twin.board.dma.errors == 1
+    assert _frames(host.run_ms(700))
+    assert isinstance(_answer(host.command(m.Ping()), host.seq), m.Ack)

@@ -107,9 +107,11 @@
 #define DMA1_CSELR REG(DMA1_BASE + 0xA8u)
 #define DMA_CCR_EN (1u << 0)
 #define DMA_CCR_TCIE (1u << 1)
+#define DMA_CCR_TEIE (1u << 3)
 #define DMA_CCR_DIR (1u << 4)
 #define DMA_CCR_MINC (1u << 7)
 #define DMA_ISR_TCIF(ch) (1u << (4u * ((ch) - 1u) + 1u))
+#define DMA_ISR_TEIF(ch) (1u << (4u * ((ch) - 1u) + 3u))
 #define DMA_IFCR_ALL(ch) (0xFu << (4u * ((ch) - 1u)))
 
 /* General-purpose timers (TIM2 0x4000 0000, 32 bit; TIM3 0x4000 0400), RM0351 31.4 */

@@ -3,6 +3,7 @@
  * Transmit: a 4 KiB ring (the core's EYES_TX_BUFFER_BYTES) drained by DMA1 channel 7, one
  * contiguous run at a time; the DMA's transfer-complete interrupt starts the next run, so the
  * CPU never waits on the UART. The core never queues more than fits (it checks the backlog).
+ * A transfer error restarts the DMA from the first byte not moved.
  * Receive: the RXNE interrupt puts each byte in a 512-byte ring the main loop drains; an
  * overrun is cleared and the lost bytes show up as a bad frame, which the protocol survives. */
 #include "board.h"
@@ -48,12 +49,21 @@ static void tx_kick(void)
     DMA1_CMAR(DMA_CH) = (uint32_t)(uintptr_t)&tx_ring[tx_tail];
     DMA1_CNDTR(DMA_CH) = (uint32_t)tx_running;
     DMA1_IFCR = DMA_IFCR_ALL(DMA_CH);
-    DMA1_CCR(DMA_CH) = DMA_CCR_MINC | DMA_CCR_DIR | DMA_CCR_TCIE | DMA_CCR_EN;
+    DMA1_CCR(DMA_CH) = DMA_CCR_MINC | DMA_CCR_DIR | DMA_CCR_TCIE | DMA_CCR_TEIE | DMA_CCR_EN;
 }
 
+/* Transfer complete: the run is out, start the next. Transfer error (the hardware has
+ * disabled the channel): what CNDTR says was moved is out, the rest is sent again. */
 void DMA1_Channel7_IRQHandler(void)
 {
-    if (DMA1_ISR & DMA_ISR_TCIF(DMA_CH)) {
+    uint32_t isr = DMA1_ISR;
+    if (isr & DMA_ISR_TEIF(DMA_CH)) {
+        DMA1_IFCR = DMA_IFCR_ALL(DMA_CH);
+        size_t moved = tx_running - (size_t)DMA1_CNDTR(DMA_CH);
+        tx_tail = (tx_tail + moved) % TX_SIZE;
+        tx_running = 0;
+        tx_kick();
+    } else if (isr & DMA_ISR_TCIF(DMA_CH)) {
         DMA1_IFCR = DMA_IFCR_ALL(DMA_CH);
         tx_tail = (tx_tail + tx_running) % TX_SIZE;
         tx_running = 0;

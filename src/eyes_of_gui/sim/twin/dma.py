@@ -41,6 +41,11 @@ class Dma:
         self._sources: dict[str, Callable[[], bool]] = {}
         self.transfers = 0
         self.errors = 0
+        self._fail_next = False
+
+    def fail_next_transfer(self) -> None:
+        """Fault injection: the next transfer is a bus error (as a bad CMAR would give)."""
+        self._fail_next = True
 
     def connect(self, request: str, ready: Callable[[], bool]) -> Callable[[], None]:
         """Wire a request line; returns what the peripheral calls when it requests."""
@@ -70,6 +75,9 @@ class Dma:
         if not channel.ccr & st.DMA_CCR_DIR:
             return False  # peripheral -> memory: no request of this port uses it
         try:
+            if self._fail_next:
+                self._fail_next = False
+                raise UcError(0)
             byte = machine.uc.mem_read(channel.memory, 1)[0]
         except UcError:
             self.isr |= (st.DMA_ISR_TEIF | st.DMA_ISR_GIF) << shift
