@@ -27,10 +27,11 @@ try:
     IMAGE = nucleo_image()
 except TwinUnavailableError as error:
     pytest.skip(str(error), allow_module_level=True)
-BOUNDED_RULES = ("H-1", "H-2", "H-3", "A-1", "A-2", "A-3", "A-4", "A-5", "F-2", "Q-1", "M-1",
-                 "M-5", "P-4")
+BOUNDED_RULES = ("H-1", "H-2", "H-3", "A-1", "A-2", "A-3", "A-5", "F-2", "Q-1", "M-1", "M-5",
+                 "P-4")
 """The conformance rules the suite checks on the twin (the whole tester takes about a minute
-of CPU: README)."""
+of CPU: README). A-4 is left out: it times answers by the wall clock, which on the twin
+depends on how fast the machine runs it (the answers take 0.5-1 ms of device time)."""
 
 
 @pytest.fixture(scope="module")

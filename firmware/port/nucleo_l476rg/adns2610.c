@@ -22,6 +22,8 @@
 #define PIXEL_VALID 0x40u
 #define POWER_UP_US 3100u
 #define PIXEL_TIMEOUT_US 2000u
+#define FRAME_US 667u /* one sensor frame at 1500 frames/s */
+#define ARM_MARGIN_US 6u /* the next address ends this long after a whole frame */
 #define T_SRAD_US 100u
 #define T_SWW_US 100u
 #define T_SRR_US 1u
@@ -140,28 +142,47 @@ int adns_alive(unsigned sensor)
     return check_present(sensor);
 }
 
+static uint32_t armed_us[2];   /* when Pixel_Data was last accessed: the grabber armed */
+static uint32_t address_us[2]; /* how long the last address byte took to clock out */
+
 void adns_begin_frame(unsigned sensor)
 {
     if (present[sensor]) {
         write_register(sensor, REG_PIXEL_DATA, 0x00u);
+        armed_us[sensor] = board_micros();
     }
 }
 
-/* The grabber holds one pixel per sensor frame (1500 frames/s), from the first frame after
- * the previous read: read until Data_Valid, for at most PIXEL_TIMEOUT_US (three frames). */
+/* The grabber holds one pixel per sensor frame (1500 frames/s), from the first frame after it
+ * was armed by the previous access (a read's address arms it): so the next address goes out
+ * to end just over a frame after that (the time the last address took is known; no wait when
+ * the reads keep to the core's 670 us schedule), then reads repeat until Data_Valid (a
+ * sensor whose frames are a little longer needs a second one), for at most
+ * PIXEL_TIMEOUT_US. */
 int adns_read_pixel(unsigned sensor)
 {
     if (sensor > 1u || !present[sensor]) {
         return -1;
     }
+    const adns_pins *p = &PINS[sensor];
     uint32_t start = board_micros();
-    do {
-        uint8_t value = read_register(sensor, REG_PIXEL_DATA);
+    for (;;) {
+        while (board_micros() - armed_us[sensor] + address_us[sensor] < FRAME_US + ARM_MARGIN_US) {
+        }
+        uint32_t address_start = board_micros();
+        clock_out(p, REG_PIXEL_DATA);
+        armed_us[sensor] = board_micros(); /* the address is in: the grabber is armed again */
+        address_us[sensor] = armed_us[sensor] - address_start;
+        board_delay_us(T_SRAD_US);
+        uint8_t value = clock_in(p);
+        board_delay_us(T_SRR_US);
         if (value & PIXEL_VALID) {
             return value;
         }
-    } while (board_micros() - start < PIXEL_TIMEOUT_US);
-    return -1;
+        if (board_micros() - start >= PIXEL_TIMEOUT_US) {
+            return -1;
+        }
+    }
 }
 
 void adns_reset(unsigned sensor)

@@ -69,10 +69,12 @@ uint32_t board_micros(void)
     return TIM_CNT(TIM2);
 }
 
+/* At least us microseconds: the 1 MHz count may tick right after it is first read, so one
+ * count more is waited (with "< us", a 1 us wait could end at once). */
 void board_delay_us(uint32_t us)
 {
     uint32_t start = TIM_CNT(TIM2);
-    while (TIM_CNT(TIM2) - start < us) {
+    while (TIM_CNT(TIM2) - start <= us) {
     }
 }
 
@@ -91,10 +93,11 @@ int main(void)
     storm32_init();
     const eyes_config config = {
         .width = 18, .height = 18,
-        /* t1 and t3 are the paper's Table I; a pixel every 670 us instead of its 650 because
+        /* t1 and t3 are the paper's Table I; a pixel every 700 us instead of its 650 because
          * the sensor's grabber gives one pixel per 667 us frame (1500 frames/s): at 650 the
-         * readout fell 4.6 ms behind in every frame and never caught up. */
-        .t1_ns = 50000u, .t2_ns = 620000u, .t3_ns = 700000u,
+         * readout fell 4.6 ms behind in every frame, and a readout late by a few ms (after a
+         * STORE, say) must catch up: 5 % over the sensor's frame does it within a frame. */
+        .t1_ns = 50000u, .t2_ns = 650000u, .t3_ns = 700000u,
         .protocol_minor = 1, .power_on_mode = 1, /* STREAMING, as the paper's platform */
         .firmware_version = "eyes-of-nucleo 1.1", .device_name = "Eyes OF NUCLEO-L476RG",
     };

@@ -20,7 +20,8 @@ Registers: Configuration 0x00 (bit 0 forced awake, bit 7 reset: back to defaults
 power-up time again), Status 0x01 (product id 0 in bits 7-5, bit 0 awake), SQUAL 0x04,
 Maximum_Pixel 0x05, Minimum_Pixel 0x06, Pixel_Sum 0x07, Pixel_Data 0x08. The pixel grabber:
 writing Pixel_Data starts a dump at pixel 0; the sensor captures one pixel per frame (1500
-frames/s), from the first frame that starts after the previous pixel was read; a read returns
+frames/s), from the first frame that starts after the grabber was armed by the last access
+to Pixel_Data (a write, or a read's address: read or not, it arms again); a read returns
 the captured pixel with Data_Valid (bit 6) and, for pixel 0, Start-of-Frame (bit 7), or
 without Data_Valid if no frame has captured it yet. Pixels come from ``PixelSource``: the
 project's scene through the camera and the sensor electronics (``sim/sensor.py``).
@@ -87,6 +88,7 @@ class Adns2610:
         self._holding_d0 = False
         self._dump_index: int | None = None
         self._armed_at = 0
+        self._grab = 0
         self.reads = 0
         self.invalid_pixel_reads = 0
         self.pixel_reads = 0
@@ -170,6 +172,8 @@ class Adns2610:
                 self._address_end = now
                 if self._ignoring:
                     self._phase = "address"
+                elif self._address == REG_PIXEL_DATA:
+                    self._grab = self._grab_pixel(now)
         else:
             self._phase = "address"
             self._last_write_end = now
@@ -203,10 +207,11 @@ class Adns2610:
             return {REG_SQUAL: squal, REG_MAXIMUM_PIXEL: maximum, REG_MINIMUM_PIXEL: minimum,
                     REG_PIXEL_SUM: total}[address]
         if address == REG_PIXEL_DATA:
-            return self._pixel(now)
+            return self._grab
         return 0
 
-    def _pixel(self, now: int) -> int:
+    def _grab_pixel(self, now: int) -> int:
+        """A Pixel_Data read, decided when its address has come in (and the grabber re-armed)."""
         self.pixel_reads += 1
         index = self._dump_index
         if index is None:
@@ -217,6 +222,7 @@ class Adns2610:
         captured = self._powered_at + frame * FRAME_TICKS
         if captured > now:
             self.invalid_pixel_reads += 1
+            self._armed_at = now
             return 0
         value = self.feed.pixel(self.side, index, int(captured * 12.5)) & 0x3F
         flags = PIXEL_VALID | (PIXEL_SOF if index == 0 else 0)

@@ -45,8 +45,8 @@ CLOCK_HZ = 80_000_000
 NS_PER_TICK = 12.5
 ACCESS_TICKS = 2
 """Cost of one peripheral access (an APB access is a few bus cycles at 80 MHz)."""
-MAX_IDLE_SKIP_TICKS = 4 * 80
-"""Longest jump of one idle poll (4 us): the most a busy-wait overshoots its end."""
+MAX_IDLE_SKIP_TICKS = 8 * 80
+"""Longest jump of one idle poll (8 us): the most a busy-wait overshoots its end."""
 CHUNK_INSTRUCTIONS = 4000
 """Instructions run between checks for interrupts when nothing is scheduled sooner."""
 EXC_RETURN_THREAD_MSP = 0xFFFF_FFF9
