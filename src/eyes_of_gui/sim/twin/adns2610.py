@@ -36,7 +36,7 @@ from collections import Counter
 from typing import Protocol
 
 from eyes_of_gui.sim.twin.gpio import GpioPort
-from eyes_of_gui.sim.twin.machine import CLOCK_HZ, Machine
+from eyes_of_gui.sim.twin.machine import CLOCK_HZ, NS_PER_TICK, Machine
 
 FRAME_RATE_HZ = 1500
 FRAME_TICKS = CLOCK_HZ // FRAME_RATE_HZ
@@ -196,7 +196,6 @@ class Adns2610:
 
     def _register(self, address: int) -> int:
         self.reads += 1
-        now = self.machine.now
         t_ns = self.machine.t_ns
         if address == REG_CONFIGURATION:
             return self.configuration
@@ -224,7 +223,7 @@ class Adns2610:
             self.invalid_pixel_reads += 1
             self._armed_at = now
             return 0
-        value = self.feed.pixel(self.side, index, int(captured * 12.5)) & 0x3F
+        value = self.feed.pixel(self.side, index, int(captured * NS_PER_TICK)) & 0x3F
         flags = PIXEL_VALID | (PIXEL_SOF if index == 0 else 0)
         self._dump_index = (index + 1) % self.feed.pixel_count
         self._armed_at = now

@@ -11,9 +11,9 @@ answer starts with 0xFB. Modelled: CMD_GETDATAFIELDS (6, a 16-bit field mask) an
 mask and, in bit order, the fields IMU1GYRO (0x0004), IMU1ACC (0x0008) and IMU1ANGLES (0x0020,
 pitch, roll, yaw in 0.01 deg), int16 little-endian, from the gimbal's IMU estimate and the
 MPU6050's raw sample; CMD_SETPARAMETER (4) answered CMD_ACK (150) with code 0. A frame with
-a bad CRC is answered CMD_ACK with code 4 (the wiki's SERIALRCCMD_ACK_WRONGCRC... here
-``ACK_CRC``); bytes between frames are skipped. The answer goes out 100 us after the
-command's last byte, at 115200 baud on the USART's RX line. One thread.
+a bad CRC is answered CMD_ACK with an error code (``ACK_CRC``); bytes between frames are
+skipped. The answer goes out 100 us after the command's last byte, on the USART's RX line at
+its rate. One thread.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ RC_CENTRE_US, RC_HALF_SPAN_US = 1500.0, 500.0
 
 
 def crc_x25(data: bytes) -> int:
-    """CRC-16/X.25 as the STorM32 computes it (MAVLink's X.25 accumulate, init 0xFFFF)."""
+    """CRC-16/X.25 as the STorM32 computes it (the X.25 accumulate step, init 0xFFFF)."""
     crc = 0xFFFF
     for byte in data:
         tmp = (byte ^ crc) & 0xFF
