@@ -27,7 +27,7 @@
 #define T_SRAD_US 100u
 #define T_SWW_US 100u
 #define T_SRR_US 1u
-#define HALF_PERIOD_US 1u
+#define HALF_PERIOD_SPINS 16u /* about 1.5 us at 80 MHz: a volatile counter in SRAM */
 
 typedef struct {
     uint32_t sck_port;
@@ -41,6 +41,14 @@ static const adns_pins PINS[2] = {
     {GPIOB, 3u, GPIOB, 5u},  /* right */
 };
 
+/* Half a clock period of SCK: counted in instructions, finer than the 1 MHz time base (a 1 us
+ * wait on it lasts anything from a few ns to 1 us). */
+static void half_period(void)
+{
+    for (volatile uint32_t i = 0; i < HALF_PERIOD_SPINS; i++) {
+    }
+}
+
 /* The MCU takes SDIO only after SCK has fallen: after a read the sensor holds D0 until then.
  * The pin's output latch gets the bit first, so switching it to output makes no glitch. */
 static void clock_out(const adns_pins *p, uint8_t byte)
@@ -51,9 +59,9 @@ static void clock_out(const adns_pins *p, uint8_t byte)
         if (bit == 7) {
             gpio_mode(p->sdio_port, p->sdio_pin, GPIO_MODE_OUTPUT);
         }
-        board_delay_us(HALF_PERIOD_US);
+        half_period();
         gpio_write(p->sck_port, p->sck_pin, 1);
-        board_delay_us(HALF_PERIOD_US);
+        half_period();
     }
 }
 
@@ -65,9 +73,9 @@ static uint8_t clock_in(const adns_pins *p)
     uint8_t byte = 0;
     for (int bit = 7; bit >= 0; bit--) {
         gpio_write(p->sck_port, p->sck_pin, 0);
-        board_delay_us(HALF_PERIOD_US);
+        half_period();
         gpio_write(p->sck_port, p->sck_pin, 1);
-        board_delay_us(HALF_PERIOD_US);
+        half_period();
         byte = (uint8_t)(byte | (gpio_read(p->sdio_port, p->sdio_pin) << bit));
     }
     return byte;
