@@ -42,6 +42,7 @@ class Dma:
         self.transfers = 0
         self.errors = 0
         self._fail_next = False
+        self._route()
 
     def fail_next_transfer(self) -> None:
         """Fault injection: the next transfer is a bus error (as a bad CMAR would give)."""
@@ -57,9 +58,16 @@ class Dma:
         return st.DMA1_REQUESTS.get((channel.number, selection))
 
     def _request(self, request: str) -> None:
+        for channel in self._routes.get(request, ()):
+            self._service(channel)
+
+    def _route(self) -> None:
+        """Which channels each request reaches, after a CSELR write."""
+        self._routes: dict[str, list[_Channel]] = {}
         for channel in self.channels:
-            if self._selected(channel) == request:
-                self._service(channel)
+            request = self._selected(channel)
+            if request is not None:
+                self._routes.setdefault(request, []).append(channel)
 
     def _service(self, channel: _Channel) -> None:
         request = self._selected(channel)
@@ -137,6 +145,7 @@ class Dma:
             return
         if offset == st.DMA_CSELR:
             self.cselr = value
+            self._route()
             return
         found = self._channel_at(offset)
         if found is None:

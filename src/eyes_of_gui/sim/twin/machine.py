@@ -55,6 +55,7 @@ EXCP_EXCEPTION_EXIT = 8
 """QEMU's number for a branch to EXC_RETURN in handler mode (unicorn's interrupt hook)."""
 _FRAME_REGS = (arm.UC_ARM_REG_R0, arm.UC_ARM_REG_R1, arm.UC_ARM_REG_R2, arm.UC_ARM_REG_R3,
                arm.UC_ARM_REG_R12, arm.UC_ARM_REG_LR)
+_ENTRY_READ = (*_FRAME_REGS, arm.UC_ARM_REG_MSP, arm.UC_ARM_REG_XPSR, arm.UC_ARM_REG_CONTROL)
 
 
 class FirmwareFaultError(RuntimeError):
@@ -365,30 +366,25 @@ class Nvic:
     def _enter(self, exception: int) -> None:
         machine = self.machine
         uc = machine.uc
-        sp = uc.reg_read(arm.UC_ARM_REG_MSP)
-        xpsr = uc.reg_read(arm.UC_ARM_REG_XPSR)
+        *values, sp, xpsr, control = uc.reg_read_batch(_ENTRY_READ)
         frame = sp - 32
         if frame & 4:
             frame -= 4
             xpsr |= 1 << 9
         else:
             xpsr &= ~(1 << 9)
-        values = [uc.reg_read(r) for r in _FRAME_REGS]
         return_pc = machine._pc & ~1
         uc.mem_write(frame, struct.pack("<8I", *values, return_pc, xpsr | (1 << 24)))
-        control = uc.reg_read(arm.UC_ARM_REG_CONTROL)
-        uc.reg_write(arm.UC_ARM_REG_CONTROL, control & ~0x4)
-        uc.reg_write(arm.UC_ARM_REG_MSP, frame)
-        uc.reg_write(arm.UC_ARM_REG_SP, frame)
-        uc.reg_write(arm.UC_ARM_REG_LR,
-                     EXC_RETURN_HANDLER_MSP if self.active else EXC_RETURN_THREAD_MSP)
-        uc.reg_write(arm.UC_ARM_REG_IPSR, exception)
         handler = struct.unpack("<I", uc.mem_read(self.vtor + 4 * exception, 4))[0]
+        uc.reg_write_batch((
+            (arm.UC_ARM_REG_CONTROL, control & ~0x4), (arm.UC_ARM_REG_MSP, frame),
+            (arm.UC_ARM_REG_SP, frame),
+            (arm.UC_ARM_REG_LR, EXC_RETURN_HANDLER_MSP if self.active else EXC_RETURN_THREAD_MSP),
+            (arm.UC_ARM_REG_IPSR, exception), (arm.UC_ARM_REG_PC, handler | 1)))
         self.pending.discard(exception)
         self.active.append((exception, control))
         self.taken += 1
         machine._pc = handler | 1
-        uc.reg_write(arm.UC_ARM_REG_PC, handler | 1)
         machine.touch()
 
     def exception_return(self) -> None:
@@ -402,16 +398,13 @@ class Nvic:
         exception, control = self.active.pop()
         sp = uc.reg_read(arm.UC_ARM_REG_MSP)
         values = struct.unpack("<8I", uc.mem_read(sp, 32))
-        for register, value in zip(_FRAME_REGS, values[:6], strict=True):
-            uc.reg_write(register, value)
         xpsr = values[7]
         sp += 32 + (4 if xpsr & (1 << 9) else 0)
-        uc.reg_write(arm.UC_ARM_REG_MSP, sp)
-        uc.reg_write(arm.UC_ARM_REG_SP, sp)
-        uc.reg_write(arm.UC_ARM_REG_XPSR, xpsr & ~(1 << 9))
-        uc.reg_write(arm.UC_ARM_REG_CONTROL, control)
+        uc.reg_write_batch((
+            *zip(_FRAME_REGS, values[:6], strict=True), (arm.UC_ARM_REG_MSP, sp),
+            (arm.UC_ARM_REG_SP, sp), (arm.UC_ARM_REG_XPSR, xpsr & ~(1 << 9)),
+            (arm.UC_ARM_REG_CONTROL, control), (arm.UC_ARM_REG_PC, values[6] | 1)))
         machine._pc = values[6] | 1
-        uc.reg_write(arm.UC_ARM_REG_PC, values[6] | 1)
         if exception >= 16 and exception - 16 in self.lines:
             self.pending.add(exception)
         machine.touch()
