@@ -188,3 +188,17 @@ def test_transmission_goes_on_after_a_dma_transfer_error(image):
     assert twin.board.dma.errors == 1
     assert _frames(host.run_ms(700))
     assert isinstance(_answer(host.command(m.Ping()), host.seq), m.Ack)
+
+
+def test_a_move_turns_the_gimbal_through_the_pwm_and_the_imu_reports_it(image):
+    """MOVE E 5 deg: the port's TIM3 pulse on PB0 (yaw) changes, the STorM32 model turns the
+    gimbal's physics to it, and the yaw of the IMU comes back in ATTITUDE over USART1."""
+    twin = NucleoTwin(EmulatorConfig(), image=image)
+    host = Host(twin)
+    host.run_ms(500)
+    before = twin.board.storm32.pulses_us[3]
+    assert isinstance(_answer(host.command(m.Move(m.Direction.E, 500)), host.seq), m.Ack)
+    seen = host.run_ms(1500)
+    assert twin.board.storm32.pulses_us[3] != before
+    yaws = [x.yaw_deg for x in seen if isinstance(x, m.Attitude)]
+    assert abs(yaws[-1] - 5.0) < 0.5 and abs(yaws[0]) < abs(yaws[-1])
