@@ -291,11 +291,12 @@ def test_m4(python: Path) -> int:
 
 
 def run_cross(python: Path) -> int:
-    """The NUCLEO image and the emulated-M4 tests when the ARM tools are here; else one line."""
+    """The NUCLEO image and the emulated-M4 tests when the ARM tools are here; else one line
+    (the board twin's tests, tests/test_twin.py, then skip in one line of their own)."""
     hint = cross_missing(qemu=True)
     if hint:
-        print(f"dev.py: the NUCLEO image and the emulated-M4 tests are skipped: {hint}",
-              flush=True)
+        print(f"dev.py: the NUCLEO image, the emulated-M4 tests and the board twin are skipped: "
+              f"{hint}", flush=True)
         return 0
     return build_nucleo() or test_m4(python)
 

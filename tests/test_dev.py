@@ -238,7 +238,8 @@ def test_without_the_arm_tools_the_m4_part_is_skipped_in_one_line(dev, monkeypat
     monkeypatch.setattr(dev.shutil, "which", lambda name: None)
     assert dev.run_cross(Path("python")) == 0
     assert capsys.readouterr().out == (
-        "dev.py: the NUCLEO image and the emulated-M4 tests are skipped: sudo apt-get install "
+        "dev.py: the NUCLEO image, the emulated-M4 tests and the board twin are skipped: "
+        "sudo apt-get install "
         "gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm\n")
     assert dev.run_firmware(["--target", "nucleo"]) == 1
 
