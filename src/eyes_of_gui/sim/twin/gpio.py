@@ -76,16 +76,23 @@ class GpioPort:
         """Recompute the levels of ``pins`` (a mask) and tell the watchers of those changed."""
         old = self._levels
         new = old
-        for pin in range(16):
-            if pins >> pin & 1:
-                new = (new & ~(1 << pin)) | (self._level(pin) << pin)
+        rest = pins
+        while rest:
+            bit = rest & -rest
+            rest ^= bit
+            pin = bit.bit_length() - 1
+            new = (new & ~bit) | (self._level(pin) << pin)
         if new == old:
             return
         self._levels = new
         changed = old ^ new
-        for pin, callbacks in self._watchers.items():
-            if changed >> pin & 1:
-                level = (new >> pin) & 1
+        watchers = self._watchers
+        while changed:
+            bit = changed & -changed
+            changed ^= bit
+            callbacks = watchers.get(bit.bit_length() - 1)
+            if callbacks:
+                level = 1 if new & bit else 0
                 for callback in callbacks:
                     callback(level)
 

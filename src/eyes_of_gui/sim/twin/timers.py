@@ -119,7 +119,11 @@ class GeneralTimer:
     def read(self, offset: int) -> int:
         if offset == st.TIM_CNT:
             machine = self.machine
-            machine.poll()
+            if machine.activity:  # poll(), inlined for the busiest read of all
+                machine.activity = False
+                machine._skip = 0
+            else:
+                machine.poll()
             if not self.cr1 & st.TIM_CR1_CEN:
                 return self._origin_count
             elapsed = (machine.now - self._origin) // self._ticks_per_count
