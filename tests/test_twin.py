@@ -163,7 +163,9 @@ def test_the_conformance_tester_passes_the_twin(image):
 
 def test_store_writes_the_parameter_page_of_a_virgin_part_and_load_reads_it_back(image):
     """A virgin STM32L476 leaves its first power-on with FLASH_SR.OPTVERR set; an erase or a
-    program started with it set fails with PGSERR (RM0351 3.3.8), so it must be cleared."""
+    program started with it set fails with PGSERR (RM0351 3.3.8), so it must be cleared. And
+    the data cache, which kept the blank page's length word read at boot, must be reset after
+    the program, or LOAD reads "no record"."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
     host.run_ms(300)

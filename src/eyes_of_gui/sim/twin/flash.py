@@ -7,7 +7,10 @@ the errors: PGSERR when an operation starts with an error flag still set (OPTVER
 which a virgin part has set after its first power-on), PROGERR for a double word not erased,
 PGAERR for a misaligned one, WRPERR-free writes otherwise. The CPU reads and writes the last
 4 KB of flash (bank 2, pages 254 and 255, the parameter page among them) through this model;
-the rest of the flash is plain read-only memory. One thread.
+the rest of the flash is plain read-only memory. The data cache (RM0351 3.3.4: 8 lines of
+32 bytes, filled by data reads while ACR.DCEN is set) is modelled for those pages: an erase or
+a program does not update it, so reads give the old contents until software resets it
+(ACR.DCRST written while DCEN is clear). One thread.
 """
 
 from __future__ import annotations
@@ -17,6 +20,9 @@ from eyes_of_gui.sim.twin.clocks import Rcc
 from eyes_of_gui.sim.twin.machine import CLOCK_HZ, Machine
 
 FLASH_CR_EOPIE = 1 << 24
+FLASH_ACR_DCEN, FLASH_ACR_DCRST = 1 << 10, 1 << 12
+CACHE_LINE = 32
+CACHE_LINES = 8
 
 
 class FlashInterface:
@@ -36,6 +42,8 @@ class FlashInterface:
         self._first_word: tuple[int, int] | None = None
         self.erases = 0
         self.programs = 0
+        self._cache: dict[int, bytes] = {}  # line offset -> its bytes when read, oldest first
+        self.stale_reads = 0
 
     # ---------------------------------------------------------------- registers
 
@@ -49,6 +57,8 @@ class FlashInterface:
         machine.touch()
         regs = self.regs
         if offset == st.FLASH_ACR:
+            if value & FLASH_ACR_DCRST and not value & FLASH_ACR_DCEN:
+                self._cache.clear()
             regs[offset] = value
             self.rcc.flash_latency = value & st.FLASH_ACR_LATENCY_MASK
         elif offset == st.FLASH_KEYR:
@@ -116,6 +126,17 @@ class FlashInterface:
     # ---------------------------------------------------------------- the pages
 
     def read_page(self, offset: int) -> int:
+        line = offset - offset % CACHE_LINE
+        cached = self._cache.get(line)
+        if cached is None and self.regs[st.FLASH_ACR] & FLASH_ACR_DCEN:
+            if len(self._cache) >= CACHE_LINES:
+                del self._cache[next(iter(self._cache))]
+            cached = self._cache[line] = bytes(self.data[line:line + CACHE_LINE])
+        if cached is not None:
+            word = cached[offset - line:offset - line + 4]
+            if word != self.data[offset:offset + 4]:
+                self.stale_reads += 1
+            return int.from_bytes(word, "little")
         return int.from_bytes(self.data[offset:offset + 4], "little")
 
     def write_page(self, offset: int, value: int) -> None:
