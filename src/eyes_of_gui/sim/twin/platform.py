@@ -19,7 +19,7 @@ from eyes_of_gui.sim.imu import Mpu6050
 from eyes_of_gui.sim.scene import build_scene
 from eyes_of_gui.sim.twin.board import Nucleo
 from eyes_of_gui.sim.twin.image import nucleo_image
-from eyes_of_gui.sim.twin.scene_feed import SceneFeed
+from eyes_of_gui.sim.twin.scene_feed import HISTORY_KEEP_NS, SceneFeed
 
 NS_PER_S = 1_000_000_000
 OUTPUT_LOOKAHEAD_NS = 1_000_000
@@ -64,6 +64,8 @@ class NucleoTwin:
         if t_ns > self.t_ns:
             self.board.run_until_ns(t_ns)
             self.gimbal.advance_to(max(self.gimbal.t_ns, self.t_ns))
+            # the gimbal's history is kept for the cameras' recent past only (idle runs too)
+            self.gimbal.forget_before(self.t_ns - HISTORY_KEEP_NS)
 
     def next_output_ns(self) -> int:
         received = self.board.host.received
