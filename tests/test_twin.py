@@ -48,6 +48,16 @@ class Host:
         self.seq = 0
         self.messages: list[m.Message] = []
 
+    def boot(self, within_ms: float = 3000.0) -> list[m.Message]:
+        """Power on and run until the board's first message (the clock waits for the LSE)."""
+        seen: list[m.Message] = []
+        for _ in range(round(within_ms / 10)):
+            seen += self.run_ms(10.0)
+            if seen:
+                break
+        assert seen, "the board sent nothing"
+        return seen + self.run_ms(300.0)
+
     def run_ms(self, ms: float) -> list[m.Message]:
         self.twin.advance_to(self.twin.t_ns + round(ms * NS_PER_MS))
         fresh = [d.message for d in self.decoder.feed(self.twin.read())]
@@ -74,8 +84,9 @@ def _answer(seen: list[m.Message], seq: int) -> m.Message | None:
 def test_the_image_boots_and_answers_hello_ping_and_stop(image):
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
-    booted = host.run_ms(500)
+    booted = host.boot()
     assert twin.board.rcc.sysclk_hz == 80_000_000
+    assert twin.board.rcc.msi_locked_to_lse  # MSI PLL mode on the NUCLEO's 32.768 kHz LSE
     assert not twin.board.rcc.violations and not twin.board.wiring_faults
     assert any(isinstance(x, m.StereoFrame) for x in booted)  # STREAMING from power-on
     seen = host.command(m.Hello(host_name="twin test"))
@@ -100,6 +111,7 @@ def test_every_pixel_is_read_valid_and_the_dump_starts_at_its_start_of_frame(ima
     grabber gives one pixel per 667 us sensor frame, so some reads came back invalid."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
+    host.boot()
     frames = _frames(host.run_ms(1200))[1:]  # the first frame may have started before boot
     assert len(frames) >= 4
     for frame in frames:
@@ -116,6 +128,7 @@ def test_the_attitude_comes_back_from_the_storm32_without_lost_bytes(image):
     about 270 us; at 115200 baud a byte comes every 87 us, so replies were lost."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
+    host.boot()
     seen = host.run_ms(1500)
     assert twin.board.storm32.commands[6] > 50  # CMD_GETDATAFIELDS asked for, about 100/s
     assert twin.board.usart1.overruns == 0
@@ -130,6 +143,7 @@ def test_an_unplugged_sensor_is_reported_and_its_frames_flagged(image):
     for SOF + Data_Valid + 63; nothing checked that the sensor was there."""
     twin = NucleoTwin(EmulatorConfig(faults=FaultConfig(dead_sensor="left")), image=image)
     host = Host(twin)
+    host.boot()
     seen = host.run_ms(2500)
     statuses = [x for x in seen if isinstance(x, m.Status)]
     assert statuses[-1].error_bits & ErrorBits.SENSOR_LEFT
@@ -147,7 +161,9 @@ def test_the_sensor_port_keeps_the_datasheet_timings(image):
     """No violation of tSWW, tSWR, tSRW/tSRR, tSRAD, power-up, and no SDIO contention: the MCU
     drives SDIO only once the sensor has let it go (after SCK falls)."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
-    Host(twin).run_ms(800)
+    host = Host(twin)
+    host.boot()
+    host.run_ms(800)
     assert twin.sensor_violations() == {}
 
 
@@ -168,7 +184,7 @@ def test_store_writes_the_parameter_page_of_a_virgin_part_and_load_reads_it_back
     the program, or LOAD reads "no record"."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
-    host.run_ms(300)
+    host.boot()
     host.command(m.SetParam(m.ParamId.SPEED_LIMIT_DPS, 25))
     stored = host.command(m.ParamStorage(m.StorageAction.STORE), within_ms=200)
     assert isinstance(_answer(stored, host.seq), m.Ack)
@@ -184,7 +200,7 @@ def test_transmission_goes_on_after_a_dma_transfer_error(image):
     it instead of waiting for a transfer-complete that never comes."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
-    host.run_ms(400)
+    host.boot()
     twin.board.dma.fail_next_transfer()
     host.run_ms(100)
     assert twin.board.dma.errors == 1
@@ -197,7 +213,7 @@ def test_a_move_turns_the_gimbal_through_the_pwm_and_the_imu_reports_it(image):
     gimbal's physics to it, and the yaw of the IMU comes back in ATTITUDE over USART1."""
     twin = NucleoTwin(EmulatorConfig(), image=image)
     host = Host(twin)
-    host.run_ms(500)
+    host.boot()
     before = twin.board.storm32.pulses_us[3]
     assert isinstance(_answer(host.command(m.Move(m.Direction.E, 500)), host.seq), m.Ack)
     seen = host.run_ms(1500)

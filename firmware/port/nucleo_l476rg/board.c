@@ -1,6 +1,7 @@
 /* Clock, time base and the main loop of the NUCLEO-L476RG port.
  *
- * Clock: HSI16 -> PLL (M 1, N 10, R 2) = 80 MHz SYSCLK, flash at 4 wait states with prefetch
+ * Clock: MSI 4 MHz locked to the LSE -> PLL (M 1, N 40, R 2) = 80 MHz SYSCLK (HSI16, N 10,
+ * without the LSE), flash at 4 wait states with prefetch
  * and caches (RM0351 3.3.3: range 1, 80 MHz needs 4 WS). Time: TIM2 counts microseconds
  * (prescaler 80), its overflow every 2^32 us extends it to 64 bit. The main loop hands the
  * host's bytes to the core, runs what is due, checks twice a second that both sensors answer
@@ -11,10 +12,31 @@
 #include "port.h"
 #include "stm32l476.h"
 
+/* The clock's source: the MSI at 4 MHz in PLL mode, locked to the NUCLEO's 32.768 kHz LSE
+ * crystal (RM0351, MSI PLL mode: steadier than HSI16, whose drift over temperature eats into
+ * 921600 baud's margin), then PLL M 1, N 40, R 2 = 80 MHz. The LSE takes up to about 2 s
+ * to start; without it (no crystal, or it does not start within LSE_WAIT_LOOPS) the clock
+ * comes from HSI16, N 10, as before. */
+#define LSE_WAIT_LOOPS 3000000u /* about 3 s at the MSI's 4 MHz out of reset */
+
 void board_clock_80mhz(void)
 {
-    RCC_CR |= RCC_CR_HSION;
-    while (!(RCC_CR & RCC_CR_HSIRDY)) {
+    RCC_APB1ENR1 |= RCC_APB1ENR1_PWREN;
+    PWR_CR1 |= PWR_CR1_DBP; /* the backup domain, where the LSE's controls are, is writable */
+    RCC_BDCR |= RCC_BDCR_LSEON;
+    for (uint32_t n = LSE_WAIT_LOOPS; n && !(RCC_BDCR & RCC_BDCR_LSERDY); n--) {
+    }
+    uint32_t source, multiplier;
+    if (RCC_BDCR & RCC_BDCR_LSERDY) {
+        RCC_CR |= RCC_CR_MSIPLLEN;
+        source = RCC_PLLCFGR_SRC_MSI;
+        multiplier = 40u;
+    } else {
+        RCC_CR |= RCC_CR_HSION;
+        while (!(RCC_CR & RCC_CR_HSIRDY)) {
+        }
+        source = RCC_PLLCFGR_SRC_HSI16;
+        multiplier = 10u;
     }
     FLASH_ACR = FLASH_ACR_LATENCY_4WS | FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN;
     while ((FLASH_ACR & 7u) != FLASH_ACR_LATENCY_4WS) {
@@ -22,8 +44,8 @@ void board_clock_80mhz(void)
     RCC_CR &= ~RCC_CR_PLLON;
     while (RCC_CR & RCC_CR_PLLRDY) {
     }
-    /* PLLM = 1 (field 0), PLLN = 10, PLLR = 2 (field 0): 16 MHz * 10 / 2 = 80 MHz. */
-    RCC_PLLCFGR = RCC_PLLCFGR_SRC_HSI16 | RCC_PLLCFGR_PLLN(10) | RCC_PLLCFGR_PLLREN;
+    /* PLLM = 1 (field 0), PLLR = 2 (field 0): 4 MHz * 40 / 2 or 16 MHz * 10 / 2 = 80 MHz. */
+    RCC_PLLCFGR = source | RCC_PLLCFGR_PLLN(multiplier) | RCC_PLLCFGR_PLLREN;
     RCC_CR |= RCC_CR_PLLON;
     while (!(RCC_CR & RCC_CR_PLLRDY)) {
     }

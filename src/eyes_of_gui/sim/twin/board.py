@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 from eyes_of_gui.sim.twin import stm32l476 as st
 from eyes_of_gui.sim.twin.adns2610 import Adns2610
-from eyes_of_gui.sim.twin.clocks import Rcc
+from eyes_of_gui.sim.twin.clocks import Pwr, Rcc
 from eyes_of_gui.sim.twin.dma import Dma
 from eyes_of_gui.sim.twin.flash import FlashInterface, FlashPages
 from eyes_of_gui.sim.twin.gpio import GpioPort
@@ -59,6 +59,7 @@ class Nucleo:
         machine = Machine(image)
         self.machine = machine
         self.rcc = Rcc(machine)
+        self.pwr = Pwr(machine, self.rcc)
         self.flash = FlashInterface(machine, self.rcc, virgin=flash_virgin,
                                     contents=flash_contents)
         self.gpio = {name: GpioPort(machine, name) for name in st.GPIO_PORTS}
@@ -70,6 +71,7 @@ class Nucleo:
         self.tim2 = GeneralTimer(machine, self.rcc, st.TIM2_BASE, st.IRQ_TIM2)
         self.tim3 = GeneralTimer(machine, self.rcc, st.TIM3_BASE, st.IRQ_TIM3)
         machine.attach(st.RCC_BASE, self.rcc)
+        machine.attach(st.PWR_BASE, self.pwr)
         machine.attach(st.FLASH_R_BASE, self.flash)
         machine.attach(machine.flash_io_base, FlashPages(self.flash), size=0x1000)
         for name, base in st.GPIO_PORTS.items():

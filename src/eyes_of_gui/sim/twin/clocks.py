@@ -4,7 +4,8 @@ RCC (RM0351 6.4): each oscillator's ready bit rises a start-up time after its ON
 6 us, HSI16 3.8 us, PLL lock 40 us, LSE 1 s with its crystal's low drive), SWS follows SW
 once the source is ready, and SYSCLK follows SWS: the machine's instructions cost 80 MHz /
 SYSCLK ticks, so code run from the 4 MHz MSI after reset is 20 times slower than at 80 MHz.
-FLASH_ACR's LATENCY reads back what was written; running at more than the range-1 limit for
+PWR's DBP gates writes to BDCR (the LSE's controls). FLASH_ACR's LATENCY reads back what was
+written; running at more than the range-1 limit for
 the latency set (RM0351 table 12: 16 MHz per wait state) counts a violation. One thread.
 """
 
@@ -14,8 +15,28 @@ from eyes_of_gui.sim.twin import stm32l476 as st
 from eyes_of_gui.sim.twin.machine import CLOCK_HZ, Machine
 
 START_UP_S = {"MSI": 6e-6, "HSI16": 3.8e-6, "PLL": 40e-6, "LSE": 1.0}
+"""Start-up times; the LSE's depends on its crystal and drive (datasheets give up to 2 s)."""
 LSE_HZ = 32_768
 MHZ_PER_WAIT_STATE = 16_000_000
+
+
+class Pwr:
+    """PWR_CR1's DBP (RM0351 5.4.1): it opens the backup domain to writes; PWREN clocks PWR."""
+
+    def __init__(self, machine: Machine, rcc: Rcc) -> None:
+        self.machine = machine
+        self.rcc = rcc
+        self.cr1 = st.PWR_CR1_RESET
+
+    def read(self, offset: int) -> int:
+        return self.cr1 if offset == st.PWR_CR1 else 0
+
+    def write(self, offset: int, value: int) -> None:
+        if offset != st.PWR_CR1 or not self.rcc.enabled(st.RCC_APB1ENR1, st.RCC_APB1ENR1_PWREN):
+            return
+        self.machine.touch()
+        self.cr1 = value
+        self.rcc.backup_writable = bool(value & st.PWR_CR1_DBP)
 
 
 class Rcc:
@@ -29,6 +50,8 @@ class Rcc:
         self.flash_latency = 0
         self.violations: list[str] = []
         self.sysclk_hz = self._sysclk_hz()
+        self.backup_writable = False
+        """PWR_CR1.DBP: the backup domain (BDCR, the LSE's controls) can be written."""
         self.clock_listeners: list = []
         """Called with no argument after SYSCLK changed (the timers rescale)."""
 
@@ -97,12 +120,21 @@ class Rcc:
                 self.violations.append("PLLCFGR written while the PLL is on")
             self.regs[offset] = value
         elif offset == st.RCC_BDCR:
+            if not self.backup_writable:
+                self.violations.append("BDCR written with the backup domain write-protected")
+                return
             value = (value & ~st.RCC_BDCR_LSERDY) | (old & st.RCC_BDCR_LSERDY)
             if value & st.RCC_BDCR_LSEON and not old & st.RCC_BDCR_LSEON:
                 self._ready_later(st.RCC_BDCR, st.RCC_BDCR_LSEON, st.RCC_BDCR_LSERDY, "LSE")
             self.regs[offset] = value
         else:
             self.regs[offset] = value
+
+    @property
+    def msi_locked_to_lse(self) -> bool:
+        """MSI in PLL mode with the LSE running: the clock as steady as the crystal."""
+        return bool(self.regs[st.RCC_CR] & st.RCC_CR_MSIPLLEN
+                    and self.regs[st.RCC_BDCR] & st.RCC_BDCR_LSERDY)
 
     def _switch(self) -> None:
         """SWS takes SW's source if it runs (at once: the switch takes a few cycles)."""
