@@ -17,6 +17,14 @@
 #define RCC_AHB2ENR REG(RCC_BASE + 0x4Cu)
 #define RCC_APB1ENR1 REG(RCC_BASE + 0x58u)
 #define RCC_APB2ENR REG(RCC_BASE + 0x60u)
+#define RCC_BDCR REG(RCC_BASE + 0x90u)
+#define RCC_CR_MSIPLLEN (1u << 2)
+#define RCC_BDCR_LSEON (1u << 0)
+#define RCC_BDCR_LSERDY (1u << 1)
+#define RCC_PLLCFGR_SRC_MSI 1u
+#define RCC_APB1ENR1_PWREN (1u << 28)
+#define PWR_CR1 REG(0x40007000u)
+#define PWR_CR1_DBP (1u << 8)
 #define RCC_CR_HSION (1u << 8)
 #define RCC_CR_HSIRDY (1u << 10)
 #define RCC_CR_PLLON (1u << 24)
@@ -46,6 +54,7 @@
 #define FLASH_ACR_PRFTEN (1u << 8)
 #define FLASH_ACR_ICEN (1u << 9)
 #define FLASH_ACR_DCEN (1u << 10)
+#define FLASH_ACR_DCRST (1u << 12)
 #define FLASH_KEY1 0x45670123u
 #define FLASH_KEY2 0xCDEF89ABu
 #define FLASH_SR_BSY (1u << 16)
@@ -88,6 +97,7 @@
 #define USART_CR1_RE (1u << 2)
 #define USART_CR1_TE (1u << 3)
 #define USART_CR1_RXNEIE (1u << 5)
+#define USART_CR1_TXEIE (1u << 7)
 #define USART_CR3_DMAT (1u << 7)
 #define USART_ISR_ORE (1u << 3)
 #define USART_ISR_RXNE (1u << 5)
@@ -105,9 +115,11 @@
 #define DMA1_CSELR REG(DMA1_BASE + 0xA8u)
 #define DMA_CCR_EN (1u << 0)
 #define DMA_CCR_TCIE (1u << 1)
+#define DMA_CCR_TEIE (1u << 3)
 #define DMA_CCR_DIR (1u << 4)
 #define DMA_CCR_MINC (1u << 7)
 #define DMA_ISR_TCIF(ch) (1u << (4u * ((ch) - 1u) + 1u))
+#define DMA_ISR_TEIF(ch) (1u << (4u * ((ch) - 1u) + 3u))
 #define DMA_IFCR_ALL(ch) (0xFu << (4u * ((ch) - 1u)))
 
 /* General-purpose timers (TIM2 0x4000 0000, 32 bit; TIM3 0x4000 0400), RM0351 31.4 */
@@ -136,6 +148,7 @@
 #define SCB_CPACR REG(0xE000ED88u)
 #define IRQ_DMA1_CH7 17u
 #define IRQ_TIM2 28u
+#define IRQ_USART1 37u
 #define IRQ_USART2 38u
 
 static inline void nvic_enable(uint32_t irq)

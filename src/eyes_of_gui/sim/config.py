@@ -84,6 +84,9 @@ class FaultConfig:
 
 
 PROTOCOL_VERSIONS = ("1.1", "1.0")
+BOARDS = ("host", "nucleo")
+"""``board``: the C core on the host port (the emulator's device) or the NUCLEO twin, which runs
+the real NUCLEO-L476RG image on an emulated STM32L476 (sim/twin)."""
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,9 @@ class EmulatorConfig:
     """The protocol version the firmware answers as: "1.1", or "1.0" as an older board."""
     flash: str | None = None
     """File that keeps the parameter flash across runs (None: in memory)."""
+    board: str = "host"
+    """"host": the C core built for the host; "nucleo": the board twin running the NUCLEO
+    image."""
 
     @property
     def protocol_minor(self) -> int:
@@ -119,6 +125,9 @@ class EmulatorConfig:
         if self.timing == "paper" and (self.width, self.height) != (ADNS2610_SIZE,) * 2:
             raise ValueError(f"timing=paper is the {ADNS2610_SIZE}x{ADNS2610_SIZE} ADNS-2610; "
                              "use timing=fast for other sizes")
+        if self.board == "nucleo" and self.timing != "paper":
+            raise ValueError("board=nucleo runs the NUCLEO image, whose readout is the paper's: "
+                             "leave timing at paper")
         self.sensor_timing()
 
     def sensor_timing(self) -> SensorTiming:
@@ -329,6 +338,10 @@ OPTIONS: tuple[Option, ...] = (
     Option("flash", _optional(str), ("flash",),
            "file that keeps what PARAM_STORAGE STORE writes across runs (default: in memory)",
            "FILE"),
+    Option("board", _choice(BOARDS), ("board",),
+           "host (the C core on the host, the emulator's device) or nucleo: the real "
+           "NUCLEO-L476RG image on an emulated STM32L476 with its sensors and gimbal (needs the "
+           "ARM tools)", "host|nucleo"),
     Option("speed", _speed, ("speed",),
            "device seconds per wall-clock second for real-time hosts; max: as fast as read",
            "X|max"),
