@@ -213,6 +213,34 @@ def test_moves_beyond_the_limits_are_clamped_and_flagged(host):
     assert of_type(out, m.Status)[-1].error_bits & m.ErrorBits.GIMBAL_LIMIT
 
 
+def test_gimbal_limit_stays_while_any_axis_is_clamped(host):
+    """A MOVE on another axis leaves GIMBAL_LIMIT set while pitch sits clamped (section 11)."""
+    host.answer(m.SetParam(m.ParamId.PITCH_LIMIT_DEG, 1))
+    host.answer(m.Move(m.Direction.N, 9000))
+    assert of_type(host.run(0.1), m.Status)[-1].error_bits & m.ErrorBits.GIMBAL_LIMIT
+    host.answer(m.Move(m.Direction.E, 100))
+    host.run(0.3)
+    assert host.answer(m.Ping()) and of_type(host.run(0.3), m.Status)[-1].error_bits & (
+        m.ErrorBits.GIMBAL_LIMIT
+    )
+    host.answer(m.Move(m.Direction.S, 100))
+    assert not of_type(host.run(0.3), m.Status)[-1].error_bits & m.ErrorBits.GIMBAL_LIMIT
+
+
+def test_a_lowered_limit_clamps_the_setpoint_at_once(host):
+    """PITCH_LIMIT_DEG below the pitch setpoint pulls it to the limit and sets GIMBAL_LIMIT."""
+    host.answer(m.Move(m.Direction.N, 2000))
+    host.run(0.1)
+    host.answer(m.SetParam(m.ParamId.PITCH_LIMIT_DEG, 10))
+    out = host.run(0.3)
+    assert host.emu.targets_deg()["pitch"] == pytest.approx(10.0)
+    assert of_type(out, m.Status)[-1].error_bits & m.ErrorBits.GIMBAL_LIMIT
+    host.answer(m.SetParam(m.ParamId.PITCH_LIMIT_DEG, 120))
+    out = host.run(0.3)
+    assert host.emu.targets_deg()["pitch"] == pytest.approx(10.0)
+    assert not of_type(out, m.Status)[-1].error_bits & m.ErrorBits.GIMBAL_LIMIT
+
+
 def test_tracking_follows_a_walking_person():
     host = Host("seed=1&scene=walker&target_speed=4&amplitude=30&start=2")
     host.answer(m.SetReference())

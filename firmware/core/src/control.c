@@ -2,7 +2,7 @@
  *
  * Setpoints reach the STorM32 through its RC inputs on the next 50 Hz PWM frame (the
  * predictive law's, tracking.c, on every frame); the core clamps them to the angle limits
- * (GIMBAL_LIMIT while the last one sent was clamped). The paper's law (TRACKING, fused flow
+ * (GIMBAL_LIMIT while the last one sent on any axis was clamped). The paper's law (TRACKING, fused flow
  * valid; docs/tracking.md): the new pitch/yaw setpoint is the IMU attitude at
  * mid-readout plus TRACK_GAIN_PERMILLE / 1000 times the fused flow at the lens model's pixel
  * angle LENS_FOV_CDEG / width. Content moved right (+dx) turns the platform right (+yaw), content
@@ -88,7 +88,9 @@ void eyes_rc_send(eyes_core *core)
         /* max(-limit, min(limit, angle)), with Python's choice between equal operands */
         double lower = angle < limit ? angle : limit;
         double clamped = lower > -limit ? lower : -limit;
-        core->at_limit = clamped != angle;
+        uint8_t bit = (uint8_t)(1u << axis); /* GIMBAL_LIMIT: any axis clamped */
+        core->at_limit = (uint8_t)(clamped != angle ? core->at_limit | bit
+                                                    : core->at_limit & ~bit);
         eyes_port_gimbal_setpoint(core->port, axis, clamped);
     }
     rc->count = 0;

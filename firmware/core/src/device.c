@@ -205,6 +205,13 @@ static void track_rc_frame(eyes_core *core, uint64_t t_ns)
                      (double)roll / 100.0);
 }
 
+/* A changed angle limit applies to the setpoint in force: it goes out again on the next RC
+ * frame, clamped to the new limit (GIMBAL_LIMIT if it was beyond it). */
+static void reclamp(eyes_core *core, unsigned axis)
+{
+    eyes_rc_command(core, core->t_ns, axis, eyes_rc_commanded_deg(core, axis));
+}
+
 void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
 {
     int32_t before = core->params[index];
@@ -225,12 +232,15 @@ void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
         break;
     case EYES_P_PITCH_LIMIT_DEG:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_ANGLE_LIMIT, EYES_AXIS_PITCH, value);
+        reclamp(core, EYES_AXIS_PITCH);
         break;
     case EYES_P_ROLL_LIMIT_DEG:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_ANGLE_LIMIT, EYES_AXIS_ROLL, value);
+        reclamp(core, EYES_AXIS_ROLL);
         break;
     case EYES_P_YAW_LIMIT_DEG:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_ANGLE_LIMIT, EYES_AXIS_YAW, value);
+        reclamp(core, EYES_AXIS_YAW);
         break;
     case EYES_P_MOTOR_PITCH_ON:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_MOTOR, EYES_AXIS_PITCH, value);

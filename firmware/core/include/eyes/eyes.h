@@ -81,7 +81,7 @@ typedef struct eyes_core {
     uint8_t reference_armed;    /* the next frame to start becomes the reference */
     uint8_t frame_is_reference; /* the frame being read becomes the reference */
     uint8_t feeding;            /* the frame being read is measured: its pixels are pushed */
-    uint8_t overrun, at_limit;
+    uint8_t overrun, at_limit; /* at_limit: one bit per axis whose setpoint was clamped */
     uint8_t sensor_dead[EYES_SENSORS];
     /* counters */
     uint32_t frame_id, frames_captured, frames_dropped, commands_received;
