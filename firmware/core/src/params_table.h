@@ -54,11 +54,11 @@
 #define EYES_PARAMS_TABLE \
     {1, 0, 1, 4, 1, "FLOW_DREF", "px", "reference shift dx_ref = dy_ref of the interpolation"}, \
     {2, 0, 0, 2000, 500, "TRACK_GAIN_PERMILLE", "1/1000", "share of the fused flow corrected per frame"}, \
-    {3, 0, 0, 100, 40, "SPEED_LIMIT_DPS", "deg/s", "largest gimbal setpoint speed (STorM32 RC speed limit)"}, \
+    {3, 0, 0, 100, 40, "SPEED_LIMIT_DPS", "deg/s", "largest gimbal setpoint speed (STorM32 RC speed limit; 0: none)"}, \
     {4, 0, 0, 120, 120, "PITCH_LIMIT_DEG", "deg", "pitch setpoint is clamped to +-this"}, \
     {5, 0, 0, 45, 45, "ROLL_LIMIT_DEG", "deg", "roll setpoint is clamped to +-this"}, \
     {6, 0, 0, 180, 180, "YAW_LIMIT_DEG", "deg", "yaw setpoint is clamped to +-this"}, \
-    {7, 0, 0, 100, 1, "FRAME_STREAM_DIVIDER", "frames", "send every n-th STEREO_FRAME (0: none); flow uses every frame"}, \
+    {7, 0, 0, 100, 1, "FRAME_STREAM_DIVIDER", "frames", "send the frames whose frame_id is a multiple of n (0: none)"}, \
     {8, 2, 0, 1, 0, "FLOW_METHOD", "enum", "0: the paper's one-step interpolation; 1: refined (to 2 px)"}, \
     {9, 0, 0, 1000, 10, "ATTITUDE_PERIOD_MS", "ms", "ATTITUDE stream period (0: off)"}, \
     {10, 0, 0, 10000, 200, "STATUS_PERIOD_MS", "ms", "STATUS stream period (0: only on change)"}, \

@@ -129,9 +129,9 @@ class FlowReport(Message):
     rotation_q: int = wire("i32", "left dy - right dy (rotation about the x axis)", FLOW_STEPS,
                            scaled="rotation")
     valid_flags: int = wire("u8", "FlowValid bits")
-    correction_dx_q: int = wire("i32", "image-plane correction applied, x (the green arrow)",
+    correction_dx_q: int = wire("i32", "image shift the tracking law makes, x (the green arrow)",
                                 FLOW_STEPS, scaled="correction_dx")
-    correction_dy_q: int = wire("i32", "image-plane correction applied, y", FLOW_STEPS,
+    correction_dy_q: int = wire("i32", "image shift the tracking law makes, y (down +)", FLOW_STEPS,
                                 scaled="correction_dy")
     correction_pitch_cdeg: int = wire("i32", "pitch setpoint change for this frame",
                                       CENTIDEGREES, scaled="correction_pitch_deg")
@@ -182,7 +182,7 @@ class Status(Message):
     error_bits: int = wire("u16", "ErrorBits present now")
     frames_captured: int = wire("u32", "frames acquired since boot")
     frames_dropped: int = wire("u32", "frames not sent for lack of UART time since boot")
-    commands_received: int = wire("u32", "valid command frames since boot (duplicates included)")
+    commands_received: int = wire("u32", "command frames answered since boot, ACK or NAK (A-9)")
     frame_period_us: int = wire("u32", "measured time between the last two frames", "us")
 
 
@@ -300,7 +300,7 @@ class SetReference(Command):
 
 @message(MessageType.CALIBRATE)
 class Calibrate(Command):
-    """Store the current frame as the reference position to track movement against."""
+    """Recalibrate the IMU's gyro and take the next frame as the reference; mode unchanged."""
 
 
 @message(MessageType.MOVE)
