@@ -383,6 +383,27 @@ class NakSaysOldVersion(Double):
         return [body]
 
 
+class RefusedHostGetsOtherNaks(Double):
+    """While a HELLO of another major is refused, an unknown type is NAKed UNKNOWN_COMMAND and a
+    payload cut short BAD_PAYLOAD instead of VERSION_MISMATCH (H-3, section 7's order)."""
+
+    refused = False
+
+    def from_host(self, tap: Tap, body: Body) -> Body | None:
+        if body.type_id == MT.HELLO and body.payload:
+            self.refused = body.payload[0] != m.PROTOCOL_MAJOR
+            return body
+        if not self.refused:
+            return body
+        if body.type_id not in m.COMMAND_TYPES:
+            tap.nak(body, m.NakCode.UNKNOWN_COMMAND)
+            return None
+        if command_of(body) is None:
+            tap.nak(body, m.NakCode.BAD_PAYLOAD)
+            return None
+        return body
+
+
 class VersionZeroExecuted(Double):
     """Frames of version 0 are carried out as version 1 (F-4)."""
 
@@ -647,6 +668,8 @@ MUTATIONS: dict[str, tuple[type[Double], frozenset[str]]] = {
     "first PING after garbage lost": (FirstPingAfterGarbageLost, frozenset({"F-6"})),
     "NAKs say 1.0, HELLO_REPLY 1.1": (NakSaysOldVersion, frozenset({"H-3"})),
     "version-0 frames carried out": (VersionZeroExecuted, frozenset({"F-4"})),
+    "refused host: other NAKs before VERSION_MISMATCH": (RefusedHostGetsOtherNaks,
+                                                         frozenset({"H-3"})),
     "short SET_TRACKING / GET_PARAM_INFO padded": (ShortPayloadsPadded,
                                                    frozenset({"A-6", "A-10"})),
     "SET_PID / MOVE with trailing bytes refused": (TrailingBytesRefused, frozenset({"A-8"})),

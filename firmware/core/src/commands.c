@@ -188,9 +188,6 @@ static int param_index(const eyes_core *core, unsigned id)
 
 static int execute(eyes_core *core, const eyes_command *c, eyes_answer *reply)
 {
-    if (core->host_refused && c->type != EYES_HELLO) {
-        return EYES_NAK_VERSION_MISMATCH;
-    }
     int code;
     int index;
     uint16_t id;
@@ -290,6 +287,12 @@ static void dispatch(eyes_core *core, const eyes_frame *frame)
     uint8_t type = frame->type;
     eyes_command command;
     core->commands_received++; /* every intact frame answered, duplicates included */
+    if (core->host_refused && type != EYES_HELLO) {
+        /* a refused host gets VERSION_MISMATCH first of all NAKs (A-10), unknown types and
+         * payloads cut short included */
+        nak(core, seq, type, EYES_NAK_VERSION_MISMATCH);
+        return;
+    }
     int decoded = eyes_decode_command(type, frame->payload, frame->length, &command);
     if (decoded == EYES_DECODE_NOT_COMMAND) {
         nak(core, seq, type, EYES_NAK_UNKNOWN_COMMAND); /* an unknown or device -> host type */

@@ -1,7 +1,8 @@
 """Checks of the handshake and the duplicate memory: H-1 .. H-5, D-1 .. D-3.
 
-The run's first HELLO (``handshake``) answers H-1 and H-2. H-3 sends a HELLO of major 2 and
-always ends with a matching HELLO, whatever the device did. H-4 sends a HELLO while the device
+The run's first HELLO (``handshake``) answers H-1 and H-2. H-3 sends a HELLO of major 2, then
+commands (an unknown type and one cut short among them: VERSION_MISMATCH before any other NAK),
+and always ends with a matching HELLO, whatever the device did. H-4 sends a HELLO while the device
 streams flow against a reference. H-5 and D-1 .. D-3 use SET_PARAM of a harmless parameter
 (``Session.probe_param``): whether a command was carried out shows in GET_PARAM afterwards.
 """
@@ -10,7 +11,8 @@ from __future__ import annotations
 
 import contextlib
 
-from eyes_of_gui.conformance.host import Exchange, Received
+from eyes_of_gui.conformance.checks_commands import UNKNOWN_TYPE
+from eyes_of_gui.conformance.host import Exchange, Outgoing, Received
 from eyes_of_gui.conformance.session import Cases, Session, shows
 from eyes_of_gui.protocol import framing
 from eyes_of_gui.protocol import messages as m
@@ -108,6 +110,10 @@ def check_version_mismatch(session: Session) -> None:
             param_id, _now, a, _b = probe
             cases.expect(session.exchange(m.SetParam(param_id, a)), "NAK VERSION_MISMATCH",
                          note="a SET_PARAM while refused")
+        for broken in (Outgoing(UNKNOWN_TYPE, b"", f"type 0x{UNKNOWN_TYPE:02X}"),
+                       Outgoing(m.MessageType.GET_PARAM, b"\x03", "GET_PARAM, 1 byte")):
+            cases.expect(session.exchange(broken), "NAK VERSION_MISMATCH",
+                         note="while refused, VERSION_MISMATCH comes first of all NAKs (A-10)")
     finally:
         back = hello(session)
     cases.add(back.ack and len(back.replies) == 1,
