@@ -3,8 +3,8 @@
 T-3 changes STATUS_PERIOD_MS and ATTITUDE_PERIOD_MS (to 0 and back, from a long period to a
 short one) and looks at what follows on the device's clock: the first message of the new period
 one period after the change, no burst making up the periods missed, no stamp going back. T-4
-clamps the pitch setpoint at a 1-degree limit with MOVE (GIMBAL_LIMIT sets), then steps back to
-0 (it clears), at STATUS_PERIOD_MS 0 where the device has it. T-5 sets the shortest ATTITUDE
+clamps the pitch setpoint at a 1-degree limit (S 9000, wherever it was), steps to 0 (GIMBAL_LIMIT
+clears), to the limit again (it sets) and back to 0 (it clears), at STATUS_PERIOD_MS 0 where the device has it. T-5 sets the shortest ATTITUDE
 period while STREAMING and counts the bytes that arrive between each PING and its ACK: an answer
 may wait behind the frame on the wire and 20 ms of line, not behind a queue of stream frames.
 Every parameter changed is set back before the check ends.
@@ -169,12 +169,17 @@ def check_error_status(session: Session) -> None:
         if status_ms is not None:
             session.exchange(m.SetParam(P.STATUS_PERIOD_MS, 0))
         session.exchange(m.SetParam(P.PITCH_LIMIT_DEG, 1))
+        # wherever the pitch setpoint was (a lowered limit clamps it at once, section 8),
+        # S 9000 leaves it clamped at -1 and N 100 brings it to 0, clear of the limit
+        session.exchange(m.Move(m.Direction.S, 9000))
         session.host.run_for(0.2)
+        _limit_status(session, cases, session.exchange(m.Move(m.Direction.N, 100)), False)
         _limit_status(session, cases, session.exchange(m.Move(m.Direction.N, 9000)), True)
         _limit_status(session, cases, session.exchange(m.Move(m.Direction.S, 100)), False)
     period = "STATUS_PERIOD_MS 0" if status_ms is not None else "its STATUS period"
-    cases.record(session, "T-4", f"at {period}, GIMBAL_LIMIT set by MOVE N 9000 at a 1-degree "
-                 "limit and cleared by MOVE S 100, a STATUS at once each time")
+    cases.record(session, "T-4", f"at {period} and a 1-degree pitch limit, GIMBAL_LIMIT cleared "
+                 "by MOVE N 100 from -1, set by N 9000, cleared by S 100, a STATUS at once each "
+                 "time")
 
 
 class _Pings(Cases):
