@@ -2,11 +2,12 @@
 
 T-3 changes STATUS_PERIOD_MS and ATTITUDE_PERIOD_MS (to 0 and back, from a long period to a
 short one) and looks at what follows on the device's clock: the first message of the new period
-one period after the change, no burst making up the periods missed, no stamp going back. T-4
-clamps the pitch setpoint at a 1-degree limit (S 9000, wherever it was), steps to 0 (GIMBAL_LIMIT
-clears), to the limit again (it sets) and back to 0 (it clears), at STATUS_PERIOD_MS 0 where the device has it. T-5 sets the shortest ATTITUDE
-period while STREAMING and counts the bytes that arrive between each PING and its ACK: an answer
-may wait behind the frame on the wire and 20 ms of line, not behind a queue of stream frames.
+at most one period after the change, no burst making up the periods missed, no stamp going back.
+T-4 clamps the pitch setpoint at a 1-degree limit (S 9000, wherever it was), steps to 0
+(GIMBAL_LIMIT clears), to the limit again (it sets) and back to 0 (it clears), at
+STATUS_PERIOD_MS 0 where the device has it. T-5 sets the shortest ATTITUDE period while
+STREAMING and counts the bytes that arrive between each PING and its ACK: an answer may wait
+behind the frame on the wire and 20 ms of line, not behind a queue of stream frames.
 Every parameter changed is set back before the check ends.
 """
 
