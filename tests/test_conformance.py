@@ -123,14 +123,17 @@ def test_a_device_booted_elsewhere_is_left_as_it_booted(query):
         port.close()
 
 
-def test_a_device_at_status_period_0_passes_and_keeps_it():
+@pytest.mark.parametrize("param_id", [m.ParamId.STATUS_PERIOD_MS, m.ParamId.ATTITUDE_PERIOD_MS])
+def test_a_device_at_a_stream_period_of_0_passes_and_keeps_it(param_id):
+    """STATUS_PERIOD_MS 0 or ATTITUDE_PERIOD_MS 0 (legal settings) fail nothing: the run gets
+    both streams, then the device gets its 0 back."""
     port = open_transport(EMULATOR)
     try:
         host = Host(port)
-        assert host.exchange(m.SetParam(m.ParamId.STATUS_PERIOD_MS, 0)).ack
+        assert host.exchange(m.SetParam(param_id, 0)).ack
         report = run(port)
         assert _ids(report, FAIL) == set() and report.exit_status() == 0
-        assert port.emulator.firmware.params[m.ParamId.STATUS_PERIOD_MS] == 0
+        assert port.emulator.firmware.params[param_id] == 0
         assert port.emulator.mode == m.DeviceMode.STREAMING
     finally:
         port.close()

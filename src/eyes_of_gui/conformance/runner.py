@@ -39,6 +39,8 @@ from eyes_of_gui.protocol import messages as m
 DEFAULT_BAUD = 921_600
 RUN_STATUS_PERIOD_MS = 200
 """STATUS_PERIOD_MS for the run when the device has it at 0 (set back at the end)."""
+RUN_ATTITUDE_PERIOD_MS = 10
+"""ATTITUDE_PERIOD_MS for the run when the device has it at 0 (set back at the end)."""
 
 
 class InterruptedRunError(Exception):
@@ -186,8 +188,13 @@ def _attempt(session: Session, check: Check) -> str | None:
 def _save(session: Session, saved: Saved) -> None:
     """What the device has now into ``saved`` (filled as it is read, so that an interrupted
     run restores what it had read). A STATUS_PERIOD_MS of 0 (STATUS only on a change, a legal
-    setting) is set to ``RUN_STATUS_PERIOD_MS`` for the run: the checks read modes from STATUS."""
+    setting) is set to ``RUN_STATUS_PERIOD_MS`` for the run: the checks read modes from STATUS.
+    An ATTITUDE_PERIOD_MS of 0 is set to ``RUN_ATTITUDE_PERIOD_MS``: the device's clock is read
+    from the stamps of its streams, and in IDLE at STATUS_PERIOD_MS 0 (T-4) ATTITUDE is the
+    only one."""
     saved.params.update(checks_params.discover(session))
+    if saved.params.get(m.ParamId.ATTITUDE_PERIOD_MS) == 0:
+        session.exchange(m.SetParam(m.ParamId.ATTITUDE_PERIOD_MS, RUN_ATTITUDE_PERIOD_MS))
     period = saved.params.get(m.ParamId.STATUS_PERIOD_MS)
     if period == 0 and session.exchange(m.SetParam(m.ParamId.STATUS_PERIOD_MS,
                                                    RUN_STATUS_PERIOD_MS)).ack:
