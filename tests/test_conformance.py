@@ -123,16 +123,20 @@ def test_a_device_booted_elsewhere_is_left_as_it_booted(query):
         port.close()
 
 
-@pytest.mark.parametrize("param_id", [m.ParamId.STATUS_PERIOD_MS, m.ParamId.ATTITUDE_PERIOD_MS])
-def test_a_device_at_a_stream_period_of_0_passes_and_keeps_it(param_id):
-    """STATUS_PERIOD_MS 0 or ATTITUDE_PERIOD_MS 0 (legal settings) fail nothing: the run gets
-    both streams, then the device gets its 0 back."""
+@pytest.mark.parametrize("param_id", [m.ParamId.STATUS_PERIOD_MS, m.ParamId.ATTITUDE_PERIOD_MS,
+                                      m.ParamId.FRAME_STREAM_DIVIDER])
+def test_a_device_with_a_stream_off_passes_and_keeps_it(param_id):
+    """A stream off (STATUS_PERIOD_MS, ATTITUDE_PERIOD_MS or FRAME_STREAM_DIVIDER 0: legal
+    settings) fails and skips nothing: the run turns it on, then the device gets its 0 back."""
     port = open_transport(EMULATOR)
     try:
         host = Host(port)
         assert host.exchange(m.SetParam(param_id, 0)).ack
         report = run(port)
         assert _ids(report, FAIL) == set() and report.exit_status() == 0
+        assert _ids(report, SKIP) == set(HOST_ONLY)
+        stereo = next(r for r in report.results if r.rule_id == "S-5").explanation
+        assert int(stereo.split()[0]) >= 10, stereo  # S-5, T-2 and H-4 saw the frame stream
         assert port.emulator.firmware.params[param_id] == 0
         assert port.emulator.mode == m.DeviceMode.STREAMING
     finally:

@@ -39,8 +39,8 @@ from eyes_of_gui.protocol import messages as m
 DEFAULT_BAUD = 921_600
 RUN_STATUS_PERIOD_MS = 200
 """STATUS_PERIOD_MS for the run when the device has it at 0 (set back at the end)."""
-RUN_ATTITUDE_PERIOD_MS = 10
-"""ATTITUDE_PERIOD_MS for the run when the device has it at 0 (set back at the end)."""
+RUN_STREAMS = {m.ParamId.ATTITUDE_PERIOD_MS: 10, m.ParamId.FRAME_STREAM_DIVIDER: 1}
+"""What a stream switched off (0, a legal setting) gets for the run (set back at the end)."""
 
 
 class InterruptedRunError(Exception):
@@ -189,12 +189,13 @@ def _save(session: Session, saved: Saved) -> None:
     """What the device has now into ``saved`` (filled as it is read, so that an interrupted
     run restores what it had read). A STATUS_PERIOD_MS of 0 (STATUS only on a change, a legal
     setting) is set to ``RUN_STATUS_PERIOD_MS`` for the run: the checks read modes from STATUS.
-    An ATTITUDE_PERIOD_MS of 0 is set to ``RUN_ATTITUDE_PERIOD_MS``: the device's clock is read
-    from the stamps of its streams, and in IDLE at STATUS_PERIOD_MS 0 (T-4) ATTITUDE is the
-    only one."""
+    ATTITUDE_PERIOD_MS and FRAME_STREAM_DIVIDER of 0 get ``RUN_STREAMS``: the device's clock is
+    read from the stamps of its streams (in IDLE at STATUS_PERIOD_MS 0, T-4, ATTITUDE is the only
+    one), and S-5 and T-2 judge STEREO_FRAMEs."""
     saved.params.update(checks_params.discover(session))
-    if saved.params.get(m.ParamId.ATTITUDE_PERIOD_MS) == 0:
-        session.exchange(m.SetParam(m.ParamId.ATTITUDE_PERIOD_MS, RUN_ATTITUDE_PERIOD_MS))
+    for param_id, value in RUN_STREAMS.items():
+        if saved.params.get(param_id) == 0:
+            session.exchange(m.SetParam(param_id, value))
     period = saved.params.get(m.ParamId.STATUS_PERIOD_MS)
     if period == 0 and session.exchange(m.SetParam(m.ParamId.STATUS_PERIOD_MS,
                                                    RUN_STATUS_PERIOD_MS)).ack:
