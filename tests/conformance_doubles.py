@@ -404,6 +404,23 @@ class RefusedHostGetsOtherNaks(Double):
         return body
 
 
+class LaterMinorAppends(Double):
+    """A device of minor 2 (HELLO_REPLY and NAKs say 1.2) that appends a field to STEREO_FRAME
+    and STATUS, as section 14 lets a later minor do: it breaks nothing."""
+
+    APPENDED: ClassVar[bytes] = b"\x5a\xa5"
+
+    def from_device(self, tap: Tap, body: Body) -> list[Body]:
+        payload = body.payload
+        if body.type_id == MT.HELLO_REPLY:
+            payload = payload[:1] + b"\x02" + payload[2:]
+        elif body.type_id == MT.NAK and len(payload) >= 6:
+            payload = payload[:5] + b"\x02" + payload[6:]
+        elif body.type_id in (MT.STEREO_FRAME, MT.STATUS):
+            payload = payload + self.APPENDED
+        return [replace(body, payload=payload)]
+
+
 class VersionZeroExecuted(Double):
     """Frames of version 0 are carried out as version 1 (F-4)."""
 
@@ -686,5 +703,6 @@ CORRECT: dict[str, type[Double]] = {
     "as it is": Double,
     "257 parameters": ManyParameters,
     "ANSI escapes in its name": AnsiName,
+    "a later minor appending fields": LaterMinorAppends,
 }
 """Devices that keep every rule: the tester must fail none of them."""

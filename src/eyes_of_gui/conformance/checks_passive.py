@@ -129,16 +129,18 @@ def _stereo_frames(session: Session, frames: list[Received]) -> None:
     width, height, bits = hello.sensor_width, hello.sensor_height, hello.sensor_bits
     size = m.stereo_frame_payload_bytes(width, height)
     top = (1 << bits) - 1
+    later = hello.protocol_minor > m.PROTOCOL_MINOR  # may append fields (section 14)
     bad = []
     for frame in stereo:
         payload = frame.body[4:-4]  # type: ignore[index]
         problems = []
-        if len(payload) != size:
-            problems.append(f"payload {len(payload)} bytes, expected {size}")
+        if len(payload) < size or (len(payload) > size and not later):
+            problems.append(f"payload {len(payload)} bytes, expected {size}"
+                            + (" or more" if later else ""))
         if len(payload) >= 22 and (payload[20], payload[21]) != (width, height):
             problems.append(f"{payload[20]}x{payload[21]}, HELLO_REPLY says {width}x{height}")
         pixels = width * height
-        if len(payload) == size:
+        if len(payload) >= size:
             image = payload[26:26 + pixels] + payload[30 + pixels:30 + 2 * pixels]
             if max(image) > top:
                 problems.append(f"a pixel of {max(image)} > {top} ({bits} bits)")
