@@ -183,7 +183,8 @@ class Status(Message):
     frames_captured: int = wire("u32", "frames acquired since boot")
     frames_dropped: int = wire("u32", "frames not sent for lack of UART time since boot")
     commands_received: int = wire("u32", "command frames answered since boot, ACK or NAK (A-9)")
-    frame_period_us: int = wire("u32", "measured time between the last two frames", "us")
+    frame_period_us: int = wire("u32", "time between two frames' starts (measured or nominal)",
+                                "us")
 
 
 @message(MessageType.ACK)
