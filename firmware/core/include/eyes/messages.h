@@ -81,8 +81,8 @@ typedef struct {
     int32_t fused_dy_q; /* (left + right) / 2, y [1/256 px] */
     int32_t rotation_q; /* left dy - right dy (rotation about the x axis) [1/256 px] */
     uint8_t valid_flags; /* FlowValid bits */
-    int32_t correction_dx_q; /* image-plane correction applied, x (the green arrow) [1/256 px] */
-    int32_t correction_dy_q; /* image-plane correction applied, y [1/256 px] */
+    int32_t correction_dx_q; /* image shift the tracking law makes, x (the green arrow) [1/256 px] */
+    int32_t correction_dy_q; /* image shift the tracking law makes, y (down +) [1/256 px] */
     int32_t correction_pitch_cdeg; /* pitch setpoint change for this frame [0.01 deg] */
     int32_t correction_yaw_cdeg; /* yaw setpoint change for this frame [0.01 deg] */
 } eyes_flow_report;
@@ -112,8 +112,8 @@ typedef struct {
     uint16_t error_bits; /* ErrorBits present now */
     uint32_t frames_captured; /* frames acquired since boot */
     uint32_t frames_dropped; /* frames not sent for lack of UART time since boot */
-    uint32_t commands_received; /* valid command frames since boot (duplicates included) */
-    uint32_t frame_period_us; /* measured time between the last two frames [us] */
+    uint32_t commands_received; /* command frames answered since boot, ACK or NAK */
+    uint32_t frame_period_us; /* time between two frames' starts (measured or nominal) [us] */
 } eyes_status_report;
 void eyes_encode_status(eyes_writer *w, const eyes_status_report *m);
 
