@@ -81,7 +81,7 @@ typedef struct {
     int32_t fused_dy_q; /* (left + right) / 2, y [1/256 px] */
     int32_t rotation_q; /* left dy - right dy (rotation about the x axis) [1/256 px] */
     uint8_t valid_flags; /* FlowValid bits */
-    int32_t correction_dx_q; /* image shift the tracking law makes, x (the green arrow) [1/256 px] */
+    int32_t correction_dx_q; /* the tracking law's image shift, x (the green arrow) [1/256 px] */
     int32_t correction_dy_q; /* image shift the tracking law makes, y (down +) [1/256 px] */
     int32_t correction_pitch_cdeg; /* pitch setpoint change for this frame [0.01 deg] */
     int32_t correction_yaw_cdeg; /* yaw setpoint change for this frame [0.01 deg] */
