@@ -383,6 +383,44 @@ class NakSaysOldVersion(Double):
         return [body]
 
 
+class RefusedHostGetsOtherNaks(Double):
+    """While a HELLO of another major is refused, an unknown type is NAKed UNKNOWN_COMMAND and a
+    payload cut short BAD_PAYLOAD instead of VERSION_MISMATCH (H-3, section 7's order)."""
+
+    refused = False
+
+    def from_host(self, tap: Tap, body: Body) -> Body | None:
+        if body.type_id == MT.HELLO and body.payload:
+            self.refused = body.payload[0] != m.PROTOCOL_MAJOR
+            return body
+        if not self.refused:
+            return body
+        if body.type_id not in m.COMMAND_TYPES:
+            tap.nak(body, m.NakCode.UNKNOWN_COMMAND)
+            return None
+        if command_of(body) is None:
+            tap.nak(body, m.NakCode.BAD_PAYLOAD)
+            return None
+        return body
+
+
+class LaterMinorAppends(Double):
+    """A device of minor 2 (HELLO_REPLY and NAKs say 1.2) that appends a field to STEREO_FRAME
+    and STATUS, as section 14 lets a later minor do: it breaks nothing."""
+
+    APPENDED: ClassVar[bytes] = b"\x5a\xa5"
+
+    def from_device(self, tap: Tap, body: Body) -> list[Body]:
+        payload = body.payload
+        if body.type_id == MT.HELLO_REPLY:
+            payload = payload[:1] + b"\x02" + payload[2:]
+        elif body.type_id == MT.NAK and len(payload) >= 6:
+            payload = payload[:5] + b"\x02" + payload[6:]
+        elif body.type_id in (MT.STEREO_FRAME, MT.STATUS):
+            payload = payload + self.APPENDED
+        return [replace(body, payload=payload)]
+
+
 class VersionZeroExecuted(Double):
     """Frames of version 0 are carried out as version 1 (F-4)."""
 
@@ -650,6 +688,8 @@ MUTATIONS: dict[str, tuple[type[Double], frozenset[str]]] = {
     "first PING after garbage lost": (FirstPingAfterGarbageLost, frozenset({"F-6"})),
     "NAKs say 1.0, HELLO_REPLY 1.1": (NakSaysOldVersion, frozenset({"H-3"})),
     "version-0 frames carried out": (VersionZeroExecuted, frozenset({"F-4"})),
+    "refused host: other NAKs before VERSION_MISMATCH": (RefusedHostGetsOtherNaks,
+                                                         frozenset({"H-3"})),
     "short SET_TRACKING / GET_PARAM_INFO padded": (ShortPayloadsPadded,
                                                    frozenset({"A-6", "A-10"})),
     "SET_PID / MOVE with trailing bytes refused": (TrailingBytesRefused, frozenset({"A-8"})),
@@ -666,5 +706,6 @@ CORRECT: dict[str, type[Double]] = {
     "as it is": Double,
     "257 parameters": ManyParameters,
     "ANSI escapes in its name": AnsiName,
+    "a later minor appending fields": LaterMinorAppends,
 }
 """Devices that keep every rule: the tester must fail none of them."""
