@@ -178,3 +178,16 @@ def test_attitude_samples_agree_with_the_state():
     assert sample.rates_dps[0] == pytest.approx(gimbal.rate_dps(GimbalAxis.YAW), abs=1.0)
     earlier = gimbal.sample(gimbal.t_ns - 100_000_000)
     assert earlier.yaw_deg < sample.yaw_deg
+
+
+def test_estimates_at_recorded_times_interpolate_the_history_as_numpy_does():
+    gimbal = _gimbal()
+    gimbal.set_target_deg(GimbalAxis.YAW, 10.0)
+    gimbal.advance_to(300_000_000)
+    times = gimbal._history_t
+    for t_ns in (times[0] - 1, times[0], times[3], times[3] + 1_234_567, times[-1],
+                 times[-1] + 5):
+        for axis in GimbalAxis:
+            angle = float(np.interp(float(t_ns), times, gimbal._history[axis]))
+            expected = math.degrees(angle + gimbal._est_error_at(axis, t_ns))
+            assert gimbal.estimated_at_deg(axis, t_ns) == expected

@@ -15,6 +15,7 @@ because this loop is the emulator's inner loop. Runs on the emulator core's thre
 
 from __future__ import annotations
 
+import bisect
 import enum
 import math
 from dataclasses import dataclass
@@ -198,14 +199,20 @@ class Gimbal:
         self._bias_rad = self._axis_bias()
 
     def _est_error_at(self, axis: int, t_ns: int) -> float:
-        """The estimate's error at ``t_ns`` (closed form of the per-tick recursion)."""
+        """The estimate's error of one axis at ``t_ns``."""
+        return self._est_errors_at(t_ns)[axis]
+
+    def _est_errors_at(self, t_ns: int) -> tuple[float, float, float]:
+        """The estimate's error of each axis (pitch, roll, yaw) at ``t_ns``: the closed form of
+        the per-tick recursion."""
         ticks = max(0.0, (t_ns - self._epoch_ns) / TICK_NS)
-        bias = self._bias_rad[axis]
-        start = self._epoch_est[axis]
-        if axis == 2:
-            return start + bias * TICK_S * ticks
-        settled = bias * LEVEL_CORRECTION_S
-        return settled + (start - settled) * _LEVEL_DECAY ** ticks
+        (pitch_bias, roll_bias, yaw_bias), (pitch, roll, yaw) = self._bias_rad, self._epoch_est
+        decay = _LEVEL_DECAY ** ticks
+        pitch_settled = pitch_bias * LEVEL_CORRECTION_S
+        roll_settled = roll_bias * LEVEL_CORRECTION_S
+        return (pitch_settled + (pitch - pitch_settled) * decay,
+                roll_settled + (roll - roll_settled) * decay,
+                yaw + yaw_bias * TICK_S * ticks)
 
     # ------------------------------------------------------------------ commands
 
@@ -281,7 +288,7 @@ class Gimbal:
 
     def estimated_at_deg(self, axis: int, t_ns: int) -> float:
         """The IMU's estimate of an axis at a recorded time."""
-        angle = float(np.interp(float(t_ns), self._history_t, self._history[axis]))
+        angle = _interp(t_ns, self._history_t, self._history[axis])
         return math.degrees(angle + self._est_error_at(axis, t_ns))
 
     def sample(self, t_ns: int) -> AttitudeSample:
@@ -308,20 +315,15 @@ class Gimbal:
             roll = roll_s[i] + d_roll * frac
             to_dps = 180.0 / math.pi / TICK_S
             rates = (d_yaw * to_dps, d_pitch * to_dps, d_roll * to_dps)
-        est = self._est_error_at
-        return AttitudeSample(
-            math.degrees(yaw + est(GimbalAxis.YAW, t_ns)),
-            math.degrees(pitch + est(GimbalAxis.PITCH, t_ns)),
-            math.degrees(roll + est(GimbalAxis.ROLL, t_ns)),
-            rates, pitch, roll,
-        )
+        est_pitch, est_roll, est_yaw = self._est_errors_at(t_ns)
+        degrees = math.degrees
+        return AttitudeSample(degrees(yaw + est_yaw), degrees(pitch + est_pitch),
+                              degrees(roll + est_roll), rates, pitch, roll)
 
     def forget_before(self, t_ns: int) -> None:
         """Drop recorded orientations older than ``t_ns`` (keeping one sample before it)."""
         times = self._history_t
-        keep = 0
-        while keep + 1 < len(times) and times[keep + 1] <= t_ns:
-            keep += 1
+        keep = min(max(bisect.bisect_right(times, t_ns) - 1, 0), len(times) - 1)
         if keep:
             del times[:keep]
             for series in self._history:
@@ -421,3 +423,16 @@ class Gimbal:
         if not tmax:
             integral = lead = 0.0  # a motor switched off winds nothing up
         ax.filtered_rate, ax.integral_lead, ax.lead = rate, integral, lead
+
+
+def _interp(t_ns: int, times: list[int], values: list[float]) -> float:
+    """``np.interp(t_ns, times, values)`` with the same arithmetic, without making arrays of
+    the whole history for one point."""
+    j = bisect.bisect_right(times, t_ns) - 1
+    if j < 0:
+        return values[0]
+    if j >= len(times) - 1 or times[j] == t_ns:
+        return values[j]
+    x0 = float(times[j])
+    slope = (values[j + 1] - values[j]) / (float(times[j + 1]) - x0)
+    return slope * (float(t_ns) - x0) + values[j]
