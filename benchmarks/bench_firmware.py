@@ -161,10 +161,14 @@ def emulator_run(sources: Path, extra: str, seconds: float) -> tuple[float, floa
 
 def emulator_figures(seconds: float, repeat: int, runs: dict[str, tuple[Path, str]]
                      ) -> dict[str, tuple[float, float, int]]:
-    """Best (wall, CPU, bytes) of each named run, the runs alternating."""
+    """Best (wall, CPU, bytes) of each named run, the runs alternating (in reverse order every
+    other round, so that no tree always runs first)."""
     best: dict[str, tuple[float, float, int]] = {}
-    for _ in range(repeat):
-        for name, (sources, extra) in runs.items():
+    for round_ in range(repeat):
+        order = list(runs.items())
+        if round_ % 2:
+            order.reverse()
+        for name, (sources, extra) in order:
             wall, cpu, produced = emulator_run(sources, extra, seconds)
             previous = best.get(name)
             best[name] = (min(wall, previous[0]) if previous else wall,
