@@ -17,7 +17,7 @@ from typing import Any
 from urllib.parse import parse_qsl, urlencode, urlsplit
 
 from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
-from eyes_of_gui.sim.photos import PHOTOS
+from eyes_of_gui.sim.photos import PHOTOS, photo_name
 from eyes_of_gui.sim.scene import DEFAULT_SCENE, SCENES, SceneOptions
 from eyes_of_gui.sim.targets import PATHS
 from eyes_of_gui.sim.timing import (
@@ -310,9 +310,10 @@ OPTIONS: tuple[Option, ...] = (
            "equirectangular image (PNG, JPEG, PGM...), width = 2 x height, instead of the "
            "procedural panorama",
            "FILE"),
-    Option("photo", _optional(_choice(PHOTOS)), ("scene", "photo"),
+    Option("photo", _optional(photo_name), ("scene", "photo"),
            "a real photograph around the platform instead of the procedural panorama: "
-           + ", ".join(PHOTOS) + " (all but hopper need scikit-image)", "NAME"),
+           + ", ".join(PHOTOS) + " (all but hopper need scikit-image), or an image file",
+           "NAME|FILE"),
     Option("mode", _choice(POWER_ON_MODES), ("mode",),
            "what the firmware does at power-on: " + ", ".join(POWER_ON_MODES), "MODE"),
     Option("baud", _positive_int, ("baud",), "UART speed of the device, bit/s", "BAUD"),

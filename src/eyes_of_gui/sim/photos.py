@@ -5,7 +5,8 @@ platform, every other copy mirrored so that the seams do not jump, and mirrors i
 below (floor and ceiling), as a room whose walls all look like the photograph. Luminance is
 mapped to radiance 0.15-0.9 (1.0 is a white wall). matplotlib (a dependency) ships
 ``grace_hopper.jpg``; scikit-image (the ``bench`` extra) ships more, which are offered when it
-is installed. Built once per name (cached, read-only); pure computation on the caller's thread.
+is installed; any other photograph is named by its file. Built once per name (cached,
+read-only); pure computation on the caller's thread.
 """
 
 from __future__ import annotations
@@ -33,10 +34,18 @@ PHOTO_HEIGHT_DEG = 90.0
 RADIANCE_RANGE = (0.15, 0.9)
 
 
+def photo_name(text: str) -> str:
+    """``text`` if it names a photograph of ``PHOTOS`` or an existing file, else a ValueError."""
+    if text in PHOTOS or Path(text).is_file():
+        return text
+    raise ValueError(f"must be one of {', '.join(PHOTOS)} or an image file, got {text!r}")
+
+
 def photo_path(name: str) -> Path | None:
-    """Where photograph ``name`` is on this machine; None when its package is not installed."""
+    """Where photograph ``name`` (of ``PHOTOS``, or a file) is on this machine; None when its
+    package is not installed."""
     if name not in PHOTOS:
-        raise ValueError(f"unknown photograph {name!r} (known: {', '.join(PHOTOS)})")
+        return Path(photo_name(name))
     package, relative = PHOTOS[name]
     spec = importlib.util.find_spec(package)
     if spec is None or spec.origin is None:
@@ -53,18 +62,22 @@ def available_photos() -> tuple[str, ...]:
 @functools.lru_cache(maxsize=8)
 def photo_panorama(name: str, texel_deg: float = BASE_TEXEL_DEG) -> Panorama:
     """The equirectangular panorama of photograph ``name`` (a ValueError when its package is
-    missing)."""
+    missing or its file is not an image)."""
     path = photo_path(name)
     if path is None:
         package = PHOTOS[name][0]
         raise ValueError(f"photograph {name!r} needs the package {package}, not installed")
     rows = round(180.0 / texel_deg)
     tile_rows = round(PHOTO_HEIGHT_DEG / texel_deg)
-    with Image.open(path) as image:
-        grey = image.convert("L")
-        tile_cols = max(1, round(grey.width * tile_rows / grey.height))
-        tile = np.asarray(grey.resize((tile_cols, tile_rows), Image.Resampling.LANCZOS),
-                          dtype=np.float32) / 255.0
+    try:
+        with Image.open(path) as image:
+            grey = image.convert("L")
+    except (OSError, Image.DecompressionBombError) as exc:
+        raise ValueError(f"photograph {path}: not an image this emulator can read ({exc})") \
+            from None
+    tile_cols = max(1, round(grey.width * tile_rows / grey.height))
+    tile = np.asarray(grey.resize((tile_cols, tile_rows), Image.Resampling.LANCZOS),
+                      dtype=np.float32) / 255.0
     # Around: copies side by side, every other one mirrored, cut to the full turn.
     copies = -(-2 * rows // tile_cols)
     band = np.concatenate([tile if i % 2 == 0 else tile[:, ::-1] for i in range(copies)],
