@@ -20,12 +20,14 @@ from eyes_of_gui.sim.twin.platform import NucleoTwin
 from machine import describe_machine
 
 DRAIN_NS = 10_000_000
+BOOT_NS = 1_500_000_000
+"""Boot (the LSE's start-up, 1 s, among it) and the first frames, outside the measurement."""
 
 
 def run(seconds: float) -> dict[str, float]:
     twin = NucleoTwin(EmulatorConfig())
     decoder = framing.StreamDecoder(max_payload=framing.ABSOLUTE_MAX_PAYLOAD)
-    twin.advance_to(500_000_000)  # boot, outside the measurement
+    twin.advance_to(BOOT_NS)
     decoder.feed(twin.read())
     machine = twin.board.machine
     start_instructions, start_interrupts = machine.instructions, machine.nvic.taken

@@ -93,7 +93,7 @@ class Rcc:
 
     def read(self, offset: int) -> int:
         if offset in (st.RCC_CR, st.RCC_CFGR, st.RCC_BDCR):
-            self.machine.poll()
+            self.machine.poll_flag(st.RCC_BASE + offset)
         return self.regs.get(offset, 0)
 
     def write(self, offset: int, value: int) -> None:

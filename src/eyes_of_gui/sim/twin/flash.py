@@ -49,7 +49,7 @@ class FlashInterface:
 
     def read(self, offset: int) -> int:
         if offset == st.FLASH_SR:
-            self.machine.poll()
+            self.machine.poll_flag(st.FLASH_R_BASE + offset)
         return self.regs.get(offset, 0)
 
     def write(self, offset: int, value: int) -> None:

@@ -30,6 +30,10 @@ class GpioPort:
         self.external: dict[int, int] = {}
         """Pin -> level a part on the board drives it to."""
         self._watchers: dict[int, list[Callable[[int], None]]] = {}
+        self._watched = 0
+        """Mask of the pins with watchers."""
+        self._outputs = _output_pins(self.moder)
+        """Mask of the pins in output mode: their level is ODR's bit."""
         self._levels = self._compute_levels()
 
     # ---------------------------------------------------------------- pins
@@ -42,10 +46,10 @@ class GpioPort:
         return (register >> (4 * (pin % 8))) & 0xF
 
     def mcu_drives(self, pin: int) -> bool:
-        return self.mode(pin) == st.GPIO_MODE_OUTPUT
+        return bool(self._outputs >> pin & 1)
 
     def _level(self, pin: int) -> int:
-        if self.mode(pin) == st.GPIO_MODE_OUTPUT:
+        if self._outputs >> pin & 1:
             return (self.odr >> pin) & 1
         if pin in self.external:
             return self.external[pin]
@@ -60,9 +64,13 @@ class GpioPort:
 
     def watch(self, pin: int, callback: Callable[[int], None]) -> None:
         self._watchers.setdefault(pin, []).append(callback)
+        self._watched |= 1 << pin
 
     def unwatch(self, pin: int, callback: Callable[[int], None]) -> None:
-        self._watchers.get(pin, []).remove(callback)
+        callbacks = self._watchers.get(pin, [])
+        callbacks.remove(callback)
+        if not callbacks:
+            self._watched &= ~(1 << pin)
 
     def drive(self, pin: int, level: int | None) -> None:
         """A part drives ``pin`` to ``level`` (None: releases it)."""
@@ -82,10 +90,14 @@ class GpioPort:
             rest ^= bit
             pin = bit.bit_length() - 1
             new = (new & ~bit) | (self._level(pin) << pin)
+        self._set_levels(old, new)
+
+    def _set_levels(self, old: int, new: int) -> None:
+        """The pins' levels go from ``old`` to ``new``: tell the watchers of those changed."""
         if new == old:
             return
         self._levels = new
-        changed = old ^ new
+        changed = (old ^ new) & self._watched
         watchers = self._watchers
         while changed:
             bit = changed & -changed
@@ -113,18 +125,29 @@ class GpioPort:
     def write(self, offset: int, value: int) -> None:
         if offset == st.GPIO_BSRR:
             odr = (self.odr | (value & 0xFFFF)) & ~(value >> 16)
-            changed = odr ^ self.odr
-            self.odr = odr
         elif offset == st.GPIO_BRR:
             odr = self.odr & ~value & 0xFFFF
-            changed = odr ^ self.odr
-            self.odr = odr
         elif offset == st.GPIO_ODR:
-            changed = (value & 0xFFFF) ^ self.odr
-            self.odr = value & 0xFFFF
-        elif offset == st.GPIO_MODER:
+            odr = value & 0xFFFF
+        else:
+            self._write_config(offset, value)
+            return
+        changed = odr ^ self.odr
+        if not changed:
+            return
+        self.odr = odr
+        self.machine.activity = True  # touch(), inlined: a write of the sensors' clock
+        # only the output pins show ODR: their new levels are its bits
+        shown = changed & self._outputs
+        if shown:
+            old = self._levels
+            self._set_levels(old, (old & ~shown) | (odr & shown))
+
+    def _write_config(self, offset: int, value: int) -> None:
+        if offset == st.GPIO_MODER:
             changed = _pins_of_pairs(value ^ self.moder)
             self.moder = value
+            self._outputs = _output_pins(value)
         elif offset == st.GPIO_PUPDR:
             changed = _pins_of_pairs(value ^ self.pupdr)
             self.pupdr = value
@@ -134,6 +157,11 @@ class GpioPort:
         if changed:
             self.machine.touch()
             self._update(changed)
+
+
+def _output_pins(moder: int) -> int:
+    """The pins whose MODER field says general-purpose output."""
+    return sum(1 << pin for pin in range(16) if (moder >> (2 * pin)) & 3 == st.GPIO_MODE_OUTPUT)
 
 
 def _pins_of_pairs(bits: int) -> int:

@@ -18,6 +18,7 @@ Peripherals schedule their events (a byte shifted out, a pin edge due, an erase 
 
 from __future__ import annotations
 
+import ctypes
 import heapq
 import struct
 from collections.abc import Callable
@@ -49,6 +50,9 @@ MAX_IDLE_SKIP_TICKS = 8 * 80
 """Longest jump of one idle poll (8 us): the most a busy-wait overshoots its end."""
 CHUNK_INSTRUCTIONS = 4000
 """Instructions run between checks for interrupts when nothing is scheduled sooner."""
+MASKED_CHUNK_INSTRUCTIONS = 32
+"""The chunk while an interrupt is pending but masked (PRIMASK, priority): unicorn does not
+say when the firmware unmasks it (``cpsie``), so the twin looks again this often."""
 EXC_RETURN_THREAD_MSP = 0xFFFF_FFF9
 EXC_RETURN_HANDLER_MSP = 0xFFFF_FFF1
 EXCP_EXCEPTION_EXIT = 8
@@ -56,6 +60,39 @@ EXCP_EXCEPTION_EXIT = 8
 _FRAME_REGS = (arm.UC_ARM_REG_R0, arm.UC_ARM_REG_R1, arm.UC_ARM_REG_R2, arm.UC_ARM_REG_R3,
                arm.UC_ARM_REG_R12, arm.UC_ARM_REG_LR)
 _ENTRY_READ = (*_FRAME_REGS, arm.UC_ARM_REG_MSP, arm.UC_ARM_REG_XPSR, arm.UC_ARM_REG_CONTROL)
+
+
+class _RegisterBatch:
+    """A fixed list of 32-bit core registers read or written in one call to unicorn's C API
+    (its Python wrapper builds the ctypes arrays anew on each call: most of an exception
+    entry's cost)."""
+
+    def __init__(self, uc: Uc, registers: tuple[int, ...]) -> None:
+        count = len(registers)
+        self._handle = uc._uch
+        self._count = count
+        self._ids = (ctypes.c_int * count)(*registers)
+        self._values = (ctypes.c_uint32 * count)()
+        self._pointers = (ctypes.c_void_p * count)(
+            *(ctypes.addressof(self._values) + 4 * i for i in range(count)))
+
+    def read(self) -> list[int]:
+        status = _uclib.uc_reg_read_batch(self._handle, self._ids, self._pointers, self._count)
+        if status != 0:
+            raise UcError(status)
+        return list(self._values)
+
+    def write(self, values: tuple[int, ...] | list[int]) -> None:
+        self._values[:] = [value & 0xFFFF_FFFF for value in values]
+        status = _uclib.uc_reg_write_batch(self._handle, self._ids, self._pointers, self._count)
+        if status != 0:
+            raise UcError(status)
+
+
+_ENTRY_WRITE = (arm.UC_ARM_REG_CONTROL, arm.UC_ARM_REG_MSP, arm.UC_ARM_REG_SP,
+                arm.UC_ARM_REG_LR, arm.UC_ARM_REG_IPSR, arm.UC_ARM_REG_PC)
+_RETURN_WRITE = (*_FRAME_REGS, arm.UC_ARM_REG_MSP, arm.UC_ARM_REG_SP, arm.UC_ARM_REG_XPSR,
+                 arm.UC_ARM_REG_CONTROL, arm.UC_ARM_REG_PC)
 
 
 class FirmwareFaultError(RuntimeError):
@@ -106,10 +143,17 @@ class Machine:
         self.ticks_per_instruction = CLOCK_HZ // 4_000_000  # MSI 4 MHz out of reset
         self.activity = True
         self._skip = 0
+        self._flag_polled: int | None = None
+        """The status register read by the last poll, if that poll was of a flag."""
+        self._limit = 0
+        """The tick the current ``run_until`` ends at."""
         self._events: list[tuple[int, int, Callable[[], None]]] = []
         self._sequence = 0
         self._stop_requested = False
         self._blocks: dict[int, Peripheral] = {}
+        self._readers: dict[int, Callable[[int], int]] = {}
+        """Block -> its peripheral's bound ``read`` (one lookup per access instead of two)."""
+        self._writers: dict[int, Callable[[int, int], None]] = {}
         self.unmodelled: set[int] = set()
         self.instructions = 0
         self._callbacks: list[tuple[object, object]] = []
@@ -133,14 +177,17 @@ class Machine:
         blocks = self._blocks
         for block in range(base, base + size, 0x400):
             blocks.setdefault(block, _Unmapped(self, block))
+            self._readers.setdefault(block, blocks[block].read)
+            self._writers.setdefault(block, blocks[block].write)
+        readers, writers = self._readers, self._writers
 
         def read(handle: int, offset: int, width: int, user: int) -> int:
             try:
                 self.now += ACCESS_TICKS
                 address = base + offset
                 if width == 4:
-                    return blocks[address & ~0x3FF].read(address & 0x3FC)
-                word = blocks[address & ~0x3FF].read(address & 0x3FC)
+                    return readers[address & ~0x3FF](address & 0x3FC)
+                word = readers[address & ~0x3FF](address & 0x3FC)
                 return (word >> ((address & 3) * 8)) & ((1 << (8 * width)) - 1)
             except Exception as error:
                 self._callback_failed(error)
@@ -152,7 +199,7 @@ class Machine:
                 address = base + offset
                 if width != 4:
                     value = (value & ((1 << (8 * width)) - 1)) << ((address & 3) * 8)
-                blocks[address & ~0x3FF].write(address & 0x3FC, value)
+                writers[address & ~0x3FF](address & 0x3FC, value)
             except Exception as error:
                 self._callback_failed(error)
 
@@ -177,10 +224,13 @@ class Machine:
         self._blocks[base] = device
         for block in range(base + 0x400, base + size, 0x400):
             self._blocks[block] = _PeripheralWindow(device, block - base)
+        for block in range(base, base + size, 0x400):
+            self._readers[block] = self._blocks[block].read
+            self._writers[block] = self._blocks[block].write
 
     def io_write(self, address: int, value: int) -> None:
         """A bus master other than the CPU (DMA) writes a peripheral register."""
-        self._blocks[address & ~0x3FF].write(address & 0x3FC, value << ((address & 3) * 8))
+        self._writers[address & ~0x3FF](address & 0x3FC, value << ((address & 3) * 8))
 
     # ------------------------------------------------------------------ time
 
@@ -203,6 +253,7 @@ class Machine:
 
     def poll(self) -> None:
         """A read that a busy-wait loop would repeat: fast-forward if nothing happened."""
+        self._flag_polled = None
         if self.activity:
             self.activity = False
             self._skip = 0
@@ -218,6 +269,23 @@ class Machine:
         else:
             self.now = target
 
+    def poll_flag(self, register: int) -> None:
+        """A read of a status flag that only a scheduled event changes (an oscillator ready,
+        the flash busy): the second read of ``register`` in a row with nothing between is a
+        wait on that flag, and time jumps to the next event (within the current run), where
+        the flag can change. Any other poll between (a timer read: a wait with a timeout)
+        makes it an ordinary poll."""
+        if self.activity or self._flag_polled != register:
+            self.poll()
+            self._flag_polled = register
+            return
+        target = self._limit
+        events = self._events
+        if events and events[0][0] < target:
+            target = events[0][0]
+        self.now = max(self.now, target)
+        self.run_due()
+
     def touch(self) -> None:
         """Something observable changed: the next poll is not idle."""
         self.activity = True
@@ -232,6 +300,7 @@ class Machine:
     def run_until(self, tick: int) -> None:
         """Run the firmware until virtual time ``tick``."""
         uc = self.uc
+        self._limit = tick
         while self.now < tick:
             if self.fault is not None:
                 raise FirmwareFaultError(self.fault)
@@ -243,6 +312,8 @@ class Machine:
                 limit = upcoming
             count = (limit - self.now) // self.ticks_per_instruction
             count = max(1, min(count, CHUNK_INSTRUCTIONS))
+            if self.nvic.pending and self.nvic.masked_pending():
+                count = min(count, MASKED_CHUNK_INSTRUCTIONS)
             self._stop_requested = False
             try:
                 uc.emu_start(self._pc, 0xFFFF_FFFF, count=count)
@@ -308,6 +379,11 @@ class Nvic:
         self.lines: set[int] = set()
         self.active: list[tuple[int, int]] = []  # (exception number, CONTROL before entry)
         self.priority = bytearray(st.IRQ_COUNT + 16)  # by exception number
+        uc = machine.uc
+        self._entry_read = _RegisterBatch(uc, _ENTRY_READ)
+        self._entry_write = _RegisterBatch(uc, _ENTRY_WRITE)
+        self._return_read_sp = _RegisterBatch(uc, (arm.UC_ARM_REG_MSP,))
+        self._return_write = _RegisterBatch(uc, _RETURN_WRITE)
         self.vtor = 0
         self.cpacr = 0
         self.systick_ctrl = 0
@@ -354,6 +430,11 @@ class Nvic:
                 best, best_prio = exception, prio
         return best
 
+    def masked_pending(self) -> bool:
+        """An enabled exception is pending and not taken: the current priority masks it."""
+        enabled = self.enabled
+        return any(e < 16 or e - 16 in enabled for e in self.pending)
+
     def take_pending(self) -> None:
         """Enter the most urgent pending exception that the current priority lets in."""
         if not self.pending:
@@ -366,7 +447,7 @@ class Nvic:
     def _enter(self, exception: int) -> None:
         machine = self.machine
         uc = machine.uc
-        *values, sp, xpsr, control = uc.reg_read_batch(_ENTRY_READ)
+        *values, sp, xpsr, control = self._entry_read.read()
         frame = sp - 32
         if frame & 4:
             frame -= 4
@@ -376,11 +457,10 @@ class Nvic:
         return_pc = machine._pc & ~1
         uc.mem_write(frame, struct.pack("<8I", *values, return_pc, xpsr | (1 << 24)))
         handler = struct.unpack("<I", uc.mem_read(self.vtor + 4 * exception, 4))[0]
-        uc.reg_write_batch((
-            (arm.UC_ARM_REG_CONTROL, control & ~0x4), (arm.UC_ARM_REG_MSP, frame),
-            (arm.UC_ARM_REG_SP, frame),
-            (arm.UC_ARM_REG_LR, EXC_RETURN_HANDLER_MSP if self.active else EXC_RETURN_THREAD_MSP),
-            (arm.UC_ARM_REG_IPSR, exception), (arm.UC_ARM_REG_PC, handler | 1)))
+        self._entry_write.write((
+            control & ~0x4, frame, frame,
+            EXC_RETURN_HANDLER_MSP if self.active else EXC_RETURN_THREAD_MSP,
+            exception, handler | 1))
         self.pending.discard(exception)
         self.active.append((exception, control))
         self.taken += 1
@@ -396,14 +476,12 @@ class Nvic:
             uc.emu_stop()
             return
         exception, control = self.active.pop()
-        sp = uc.reg_read(arm.UC_ARM_REG_MSP)
+        sp = self._return_read_sp.read()[0]
         values = struct.unpack("<8I", uc.mem_read(sp, 32))
         xpsr = values[7]
         sp += 32 + (4 if xpsr & (1 << 9) else 0)
-        uc.reg_write_batch((
-            *zip(_FRAME_REGS, values[:6], strict=True), (arm.UC_ARM_REG_MSP, sp),
-            (arm.UC_ARM_REG_SP, sp), (arm.UC_ARM_REG_XPSR, xpsr & ~(1 << 9)),
-            (arm.UC_ARM_REG_CONTROL, control), (arm.UC_ARM_REG_PC, values[6] | 1)))
+        self._return_write.write(
+            (*values[:6], sp, sp, xpsr & ~(1 << 9), control, values[6] | 1))
         machine._pc = values[6] | 1
         if exception >= 16 and exception - 16 in self.lines:
             self.pending.add(exception)

@@ -122,6 +122,7 @@ class GeneralTimer:
             if machine.activity:  # poll(), inlined for the busiest read of all
                 machine.activity = False
                 machine._skip = 0
+                machine._flag_polled = None
             else:
                 machine.poll()
             if not self.cr1 & st.TIM_CR1_CEN:
