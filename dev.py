@@ -2,14 +2,17 @@
 """One entry point for developers: set up the virtual environment, then run the app, test or bench.
 
 Runs with nothing but a Python 3.10+ interpreter: it creates ``.venv`` beside this file, installs
-the project with the extras a command needs (again only when ``pyproject.toml`` changed), checks
-that Qt's system libraries are present, and runs the command inside that environment.
+the project with the extras a command needs (again only when ``pyproject.toml``, the C core's
+sources or the build backend changed: the install compiles the core, with the system's C
+compiler or else with ziglang from PyPI), checks that Qt's system libraries are present, and
+runs the command inside that environment.
 
     python3 dev.py run [app args...]       the desktop app (emulator when no platform is plugged in)
     python3 dev.py test [pytest args...]   whole suite, headless (offscreen Qt), then the GUI
                                            tests again on a real X server (Xvfb), if there is one;
-                                           first the C core, its NUCLEO image and its tests on an
-                                           emulated Cortex-M4 (when the ARM tools are installed)
+                                           first the C core's self-test under the sanitizers (with
+                                           gcc or clang and make), its NUCLEO image and its tests
+                                           on an emulated Cortex-M4 (with the ARM tools)
     python3 dev.py bench NAME [args...]    a script from benchmarks/ (installs the bench extra)
     python3 dev.py firmware [targets...]   make -C firmware (default: the host library, the
                                            sanitized self-test run, the size and stack report)
@@ -89,11 +92,18 @@ def venv_python() -> Path:
     return VENV_DIR / scripts / ("python.exe" if os.name == "nt" else "python")
 
 
+INSTALL_INPUTS = ("pyproject.toml", "build_backend/**/*.py", "firmware/core/**/*.[ch]",
+                  "firmware/port/host/*.[ch]")
+"""What the install is made from besides the Python sources (an editable install serves those
+as they are): the project's metadata, the build backend, and the C core it compiles."""
+
+
 def _stamp(extras: tuple[str, ...]) -> tuple[Path, str]:
-    fingerprint = hashlib.sha256(
-        (ROOT / "pyproject.toml").read_bytes() + ",".join(extras).encode()
-    ).hexdigest()
-    return VENV_DIR / f".installed-{'-'.join(extras) or 'base'}", fingerprint
+    digest = hashlib.sha256(",".join(extras).encode())
+    for pattern in INSTALL_INPUTS:
+        for path in sorted(ROOT.glob(pattern)):
+            digest.update(str(path.relative_to(ROOT)).encode() + b"\0" + path.read_bytes())
+    return VENV_DIR / f".installed-{'-'.join(extras) or 'base'}", digest.hexdigest()
 
 
 def is_installed(extras: tuple[str, ...]) -> bool:
@@ -237,16 +247,34 @@ FIRMWARE_DIR = ROOT / "firmware"
 FIRMWARE_HINT = "sudo apt-get install gcc make"
 
 
-def build_firmware(targets: tuple[str, ...] = ("host", "san")) -> int:
-    """``make -C firmware TARGETS`` (the C core's host library and sanitized self-test, which
-    the firmware tests and ``emulator://?firmware=c`` use); without a C compiler or make, one
-    line saying so (those tests then skip) and 0."""
-    make = shutil.which("make")
-    if make is None or shutil.which(os.environ.get("CC", "cc")) is None:
-        print(f"dev.py: no C compiler or make, so the C firmware's tests skip ({FIRMWARE_HINT})",
-              flush=True)
+def sanitizing_compiler() -> str | None:
+    """The C compiler ``make -C firmware`` builds the sanitized self-test and the size report
+    with: ``$CC``, else gcc or clang on PATH (zig has no AddressSanitizer); None without one or
+    without make."""
+    if shutil.which("make") is None:
+        return None
+    chosen = os.environ.get("CC", "").strip()
+    if chosen:
+        return chosen if shutil.which(chosen.split()[0]) else None
+    return next((found for name in ("cc", "gcc", "clang") if (found := shutil.which(name))),
+                None)
+
+
+def make_firmware(targets: tuple[str, ...], compiler: str) -> int:
+    return subprocess.run(["make", "-s", "-C", str(FIRMWARE_DIR), f"CC={compiler}", *targets],
+                          check=False).returncode
+
+
+def build_selftest() -> int:
+    """Before the tests: the C core's self-test under AddressSanitizer and UBSan (``make -C
+    firmware san``; the fuzz test runs it); without gcc or clang and make, one line saying so
+    and 0 (the emulator needs neither: the install compiled its core)."""
+    compiler = sanitizing_compiler()
+    if compiler is None:
+        print("dev.py: no gcc or clang with make, so the C core's self-test under the "
+              f"sanitizers is skipped ({FIRMWARE_HINT})", flush=True)
         return 0
-    return subprocess.run([make, "-s", "-C", str(FIRMWARE_DIR), *targets], check=False).returncode
+    return make_firmware(("san",), compiler)
 
 
 CROSS_PACKAGES = {"arm-none-eabi-gcc": "gcc-arm-none-eabi libnewlib-arm-none-eabi",
@@ -301,24 +329,32 @@ def run_cross(python: Path) -> int:
 
 
 def run_firmware(targets: list[str]) -> int:
-    """``dev.py firmware``: build the C core and run its self-test and report (or the make
-    targets given); ``--target nucleo`` builds the board image, ``--test-m4`` runs the tests on
-    an emulated Cortex-M4."""
+    """``dev.py firmware``: ``make -C firmware`` builds the C core's host library, runs its
+    self-test under the sanitizers and its size report (or the make targets given), with gcc
+    or clang; ``--target nucleo`` builds the board image, ``--test-m4`` runs the tests on an
+    emulated Cortex-M4."""
     nucleo = "--target" in targets and targets[targets.index("--target") + 1:][:1] == ["nucleo"]
     m4 = "--test-m4" in targets
     if nucleo or m4:
         code = build_nucleo() if nucleo else 0
         return code or (test_m4(ensure_venv(("test",))) if m4 else 0)
-    return build_firmware(tuple(targets) or ("host", "check", "report"))
+    compiler = sanitizing_compiler()
+    if compiler is None:
+        print(f"dev.py: dev.py firmware needs make and gcc or clang ({FIRMWARE_HINT}); the "
+              "emulator does not: its install compiles the core", file=sys.stderr, flush=True)
+        return 1
+    return make_firmware(tuple(targets) or ("host", "check", "report"), compiler)
 
 
 def run_tests(pytest_args: list[str]) -> int:
     """The suite offscreen, then the GUI tests on a real X server (``run_on_xvfb``) unless the
-    first run failed or ``--no-xvfb`` is among the arguments; the C firmware is built first."""
+    first run failed or ``--no-xvfb`` is among the arguments; the C core's sanitized self-test
+    and the Cortex-M4 parts are built first, where their tools are."""
     python = ensure_venv(("test",))
     check_qt(python)
-    if build_firmware() != 0:
-        print("dev.py: building firmware/ failed (see above)", file=sys.stderr, flush=True)
+    if build_selftest() != 0:
+        print("dev.py: building the C core's sanitized self-test failed (see above)",
+              file=sys.stderr, flush=True)
         return 1
     if run_cross(python) != 0:
         print("dev.py: the Cortex-M4 build or its tests failed (see above)", file=sys.stderr,

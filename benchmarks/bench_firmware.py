@@ -24,6 +24,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -149,8 +150,12 @@ def emulator_figures(seconds: float, repeat: int) -> dict[str, tuple[float, floa
 
 
 def fuzz(fuzz_bytes: int) -> tuple[float, str]:
-    library.build("san")
-    binary = library.FIRMWARE_DIR / "build" / "san" / "eyes_selftest"
+    firmware = Path(__file__).resolve().parents[1] / "firmware"
+    built = subprocess.run(["make", "-s", "-C", str(firmware), "san"], check=False)
+    if built.returncode != 0:
+        raise SystemExit("bench_firmware: --fuzz-bytes needs make and gcc or clang "
+                         "(sudo apt-get install gcc make)")
+    binary = firmware / "build" / "san" / "eyes_selftest"
     env = {**os.environ, "ASAN_OPTIONS": "detect_leaks=0"}
     start = time.perf_counter()
     result = subprocess.run([str(binary), str(fuzz_bytes)], capture_output=True, text=True,

@@ -49,11 +49,11 @@ def settings(tmp_path):
 
 @pytest.fixture(scope="module")
 def c_core():
-    """The C firmware core's host library, built if needed; the module skips without a C
-    compiler (the firmware tests mark themselves with it)."""
+    """The C firmware core's host library, which the install compiled (the firmware tests mark
+    themselves with it); without it they fail with the reason, never skip."""
     from eyes_of_gui.sim.cfirmware import library
 
     try:
         library.load()
     except library.FirmwareUnavailableError as exc:
-        pytest.skip(str(exc))
+        pytest.fail(str(exc))

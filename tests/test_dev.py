@@ -6,6 +6,7 @@ from __future__ import annotations
 import importlib.util
 import shutil
 import stat
+import subprocess
 import sys
 from pathlib import Path
 
@@ -219,7 +220,7 @@ def test_a_failed_or_headless_only_run_skips_xvfb(dev, monkeypatch):
     calls: list[list[str]] = []
     monkeypatch.setattr(dev, "ensure_venv", lambda extras: Path("python"))
     monkeypatch.setattr(dev, "check_qt", lambda python, platform="offscreen": None)
-    monkeypatch.setattr(dev, "build_firmware", lambda: 0)
+    monkeypatch.setattr(dev, "build_selftest", lambda: 0)
     monkeypatch.setattr(dev, "run_cross", lambda python: 0)
     monkeypatch.setattr(dev, "run_on_xvfb", lambda python, args: calls.append(["xvfb", *args]) or 0)
     monkeypatch.setattr(dev, "run_child", lambda command, env=None: calls.append(command) or 1)
@@ -249,3 +250,58 @@ def test_the_readme_lists_the_packages_dev_py_names(dev):
     installs = [" ".join(block.replace("\\\n", " ").split()) for block in blocks]
     assert f"sudo apt-get install {dev.QT_SYSTEM_PACKAGES}" in installs
     assert f"sudo apt-get install {dev.QT_DISPLAY_PACKAGES}" in installs
+
+
+def test_the_install_is_redone_when_the_c_core_or_the_build_backend_changes(dev, tmp_path,
+                                                                             monkeypatch):
+    """The install compiles the C core into the package, so a changed source of the core,
+    the host port or the build backend makes dev.py install again; the Python sources don't
+    (the editable install serves them as they are)."""
+    for name in ("pyproject.toml", "firmware/core/src/codec.c", "firmware/core/include/eyes/x.h",
+                 "firmware/port/host/host_port.c", "build_backend/eyes_of_build/core_library.py",
+                 "src/eyes_of_gui/app.py"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("one")
+    monkeypatch.setattr(dev, "ROOT", tmp_path)
+    _, before = dev._stamp(("test",))
+    (tmp_path / "src/eyes_of_gui/app.py").write_text("two")
+    assert dev._stamp(("test",))[1] == before
+    assert dev._stamp(())[1] != before
+    for name in ("firmware/core/src/codec.c", "firmware/core/include/eyes/x.h",
+                 "firmware/port/host/host_port.c", "build_backend/eyes_of_build/core_library.py"):
+        (tmp_path / name).write_text("two")
+        assert dev._stamp(("test",))[1] != before, name
+        (tmp_path / name).write_text("one")
+        assert dev._stamp(("test",))[1] == before
+
+
+def test_without_gcc_or_clang_the_sanitized_self_test_is_skipped_in_one_line(dev, monkeypatch,
+                                                                              capsys):
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(dev.shutil, "which", lambda name: "/usr/bin/make" if name == "make"
+                        else None)
+    monkeypatch.setattr(dev.subprocess, "run", lambda *args, **kwargs: pytest.fail("ran make"))
+    assert dev.sanitizing_compiler() is None
+    assert dev.build_selftest() == 0
+    assert capsys.readouterr().out == (
+        "dev.py: no gcc or clang with make, so the C core's self-test under the sanitizers is "
+        "skipped (sudo apt-get install gcc make)\n")
+    assert dev.run_firmware([]) == 1  # asked for by name, the firmware build fails instead
+    assert capsys.readouterr().err.startswith("dev.py: dev.py firmware needs make and gcc or clang")
+
+
+def test_the_sanitized_self_test_is_made_with_the_compiler_found(dev, monkeypatch):
+    made: list[list[str]] = []
+    monkeypatch.delenv("CC", raising=False)
+    monkeypatch.setattr(dev.shutil, "which",
+                        {"make": "/usr/bin/make", "clang": "/usr/bin/clang"}.get)
+    monkeypatch.setattr(dev.subprocess, "run", lambda command, check: made.append(command) or
+                        subprocess.CompletedProcess(command, 0))
+    assert dev.build_selftest() == 0
+    assert made == [["make", "-s", "-C", str(dev.FIRMWARE_DIR), "CC=/usr/bin/clang", "san"]]
+    monkeypatch.setenv("CC", "gcc-12")
+    assert dev.sanitizing_compiler() is None  # $CC names one that is not there: no other
+    monkeypatch.setattr(dev.shutil, "which", lambda name: f"/usr/bin/{name}")
+    assert dev.sanitizing_compiler() == "gcc-12"
+    assert dev.run_firmware([]) == 0
+    assert made[-1][-4:] == ["CC=gcc-12", "host", "check", "report"]

@@ -2,9 +2,10 @@
 
 ``firmware_class(name)`` is what ``sim.core.Emulator`` builds its firmware from: the Python
 model (``sim.firmware.Firmware``) for ``"python"``, ``CFirmware`` (the C core through the host
-port, ``binding``) for ``"c"``; the library is built and loaded on first use (``library``),
-and a machine without a C compiler gets a one-line ``FirmwareUnavailableError`` (a
-``ValueError``) saying what to install. Imports nothing of the C side until asked for it.
+port, ``binding``) for ``"c"``; the library, compiled when the project is installed, is
+loaded on first use (``library``), and an install without it gets a one-line
+``FirmwareUnavailableError`` (a ``ValueError``) saying what to do. Imports nothing of the C
+side until asked for it.
 """
 
 from __future__ import annotations

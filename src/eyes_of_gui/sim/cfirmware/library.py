@@ -1,11 +1,12 @@
-"""The C firmware core as a shared library: built from ``firmware/`` when needed, loaded once.
+"""The C firmware core as a shared library: compiled at install time, loaded once.
 
-``load()`` runs ``make -C firmware host`` (quick when nothing changed), loads
-``firmware/build/host/libeyes_host.so`` with ``ctypes`` and declares every entry point's
-argument and result types; ``EYES_OF_FIRMWARE_LIB`` names another build of it instead. Without
-a C compiler (or make, or the ``firmware/`` sources of a source checkout) it raises
-``FirmwareUnavailableError``, a ``ValueError`` whose one line says what to install. The
-``ctypes`` structures mirror ``firmware/core/include/eyes/eyes.h`` and ``port/host/host_port.h``.
+``pip install`` (and the editable install ``dev.py`` makes) compiles the core into this
+package's folder as ``library_name()`` (the build backend in ``build_backend/``); ``load()``
+loads it with ``ctypes`` and declares every entry point's argument and result types.
+``EYES_OF_FIRMWARE_LIB`` names another build of it instead (``make -C firmware host`` makes
+``firmware/build/host/libeyes_host.so``). A missing or unloadable library raises
+``FirmwareUnavailableError``, a ``ValueError`` whose one line says what to do. The ``ctypes``
+structures mirror ``firmware/core/include/eyes/eyes.h`` and ``port/host/host_port.h``.
 Loading is thread-safe; the library's functions are called on the emulator core's thread.
 """
 
@@ -13,16 +14,21 @@ from __future__ import annotations
 
 import ctypes
 import os
-import shutil
-import subprocess
+import sys
 import threading
 from pathlib import Path
 
-FIRMWARE_DIR = Path(__file__).resolve().parents[4] / "firmware"
-LIBRARY_PATH = FIRMWARE_DIR / "build" / "host" / "libeyes_host.so"
+
+def library_name(platform: str = sys.platform) -> str:
+    """The host library's file name on ``platform``, as the build backend names it."""
+    return {"win32": "eyes_host.dll", "darwin": "libeyes_host.dylib"}.get(
+        platform, "libeyes_host.so")
+
+
+LIBRARY_PATH = Path(__file__).resolve().parent / library_name()
 LIBRARY_ENV = "EYES_OF_FIRMWARE_LIB"
-INSTALL_HINT = "install a C compiler and make (Debian/Ubuntu: sudo apt-get install gcc make)"
-BUILD_TIMEOUT_S = 300
+REINSTALL_HINT = ("install the project again, which compiles it (pip install ., or python3 "
+                  "dev.py run in a source checkout)")
 
 _lock = threading.Lock()
 _loaded: dict[str, ctypes.CDLL] = {}
@@ -135,52 +141,24 @@ _SIGNATURES: dict[str, tuple[object, tuple[object, ...]]] = {
  INSPECT_DECODER_SYNC_BYTES, INSPECT_FLOW_ON, INSPECT_CALIBRATED, INSPECT_AT_LIMIT) = range(24)
 
 
-def _compiler() -> str | None:
-    return shutil.which(os.environ.get("CC", "cc")) or shutil.which("gcc") or shutil.which("clang")
-
-
-def build(target: str = "host") -> None:
-    """``make -C firmware TARGET``; ``FirmwareUnavailableError`` (one line) when it can't."""
-    if not (FIRMWARE_DIR / "Makefile").is_file():
-        raise FirmwareUnavailableError(
-            f"firmware=c needs the firmware/ sources of a source checkout (not found at "
-            f"{FIRMWARE_DIR}), or {LIBRARY_ENV} naming a built libeyes_host.so")
-    make = shutil.which("make")
-    compiler = _compiler()
-    if make is None or compiler is None:
-        missing = " and ".join(name for name, path in (("a C compiler", compiler),
-                                                        ("make", make)) if path is None)
-        raise FirmwareUnavailableError(f"firmware=c builds firmware/ with the system C "
-                                       f"compiler but {missing} is missing: {INSTALL_HINT}")
-    env = dict(os.environ)
-    if "CC" not in env:
-        env["CC"] = compiler
-    try:
-        result = subprocess.run([make, "-s", "-C", str(FIRMWARE_DIR), target], env=env,
-                                capture_output=True, text=True, timeout=BUILD_TIMEOUT_S,
-                                check=False)
-    except (OSError, subprocess.TimeoutExpired) as exc:
-        raise FirmwareUnavailableError(f"firmware=c: building firmware/ failed ({exc}); "
-                                       f"{INSTALL_HINT}") from None
-    if result.returncode != 0:
-        lines = [line for line in (result.stderr or result.stdout).splitlines() if line.strip()]
-        last = lines[-1].strip() if lines else f"make exited with {result.returncode}"
-        raise FirmwareUnavailableError(f"firmware=c: building firmware/ failed: {last}")
-
-
 def load() -> ctypes.CDLL:
-    """The host library, built if needed and loaded once per process."""
+    """The host library, loaded once per process: ``EYES_OF_FIRMWARE_LIB``'s, else the one
+    installed in this package."""
     with _lock:
         if "host" in _loaded:
             return _loaded["host"]
         override = os.environ.get(LIBRARY_ENV)
         path = Path(override) if override else LIBRARY_PATH
-        if not override:
-            build()
+        if not path.is_file():
+            where = (f"{LIBRARY_ENV} names {path}, which is not a file" if override else
+                     f"the C core's host library is not installed ({path} is missing): "
+                     f"{REINSTALL_HINT}")
+            raise FirmwareUnavailableError(where)
         try:
             library = ctypes.CDLL(str(path))
         except OSError as exc:
-            raise FirmwareUnavailableError(f"firmware=c: cannot load {path}: {exc}") from None
+            raise FirmwareUnavailableError(f"cannot load the C core's host library {path}: "
+                                           f"{exc}") from None
         for name, (restype, argtypes) in _SIGNATURES.items():
             function = getattr(library, name)
             function.restype = restype
