@@ -1,6 +1,6 @@
 """The emulator runs the C core: ``emulator://?firmware=c`` and ``eyes-of-emulator --firmware c``
-through the same transports, Link and conformance tester as the model; a machine without a C
-compiler gets one line saying what to install."""
+through the same transports, Link and conformance tester as the model; no compiler is needed
+at run time (the install compiled the core), and a missing library is one line."""
 
 from __future__ import annotations
 
@@ -71,21 +71,35 @@ def test_too_large_a_sensor_for_the_build_is_one_line():
         Emulator(EmulatorConfig.from_query("timing=fast&width=100&height=100&fps=20&firmware=c"))
 
 
-def test_without_a_c_compiler_firmware_c_says_what_to_install(tmp_path):
-    """A fresh process whose PATH has no compiler or make: open_transport fails in one line."""
+def _open_in_a_fresh_process(env: dict[str, str]) -> list[str]:
     code = ("from eyes_of_gui.protocol.transports import open_transport\n"
+            "from eyes_of_gui.sim.cfirmware import library\n"
             "try:\n"
-            "    open_transport('emulator://?firmware=c')\n"
+            "    transport = open_transport('emulator://?firmware=c&speed=max')\n"
+            "    print('opened', library.load()._name)\n"
+            "    transport.close()\n"
             "except Exception as exc:\n"
             "    print(type(exc).__name__, exc)\n")
-    env = {k: v for k, v in os.environ.items() if k not in ("CC", library.LIBRARY_ENV)}
-    env["PATH"] = str(tmp_path)
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             env=env, timeout=60, check=False)
     lines = result.stdout.strip().splitlines()
     assert len(lines) == 1, result.stdout + result.stderr
-    assert lines[0].startswith(PortOpenError.__name__)
-    assert "sudo apt-get install gcc make" in lines[0]
+    return lines[0].split(" ", 1)
+
+
+def test_without_a_c_compiler_or_make_firmware_c_runs_the_installed_core(tmp_path):
+    """A fresh process whose PATH has no compiler or make: the core the install compiled is
+    loaded from the package; nothing is built at run time."""
+    env = {k: v for k, v in os.environ.items() if k not in ("CC", library.LIBRARY_ENV)}
+    env["PATH"] = str(tmp_path)
+    assert _open_in_a_fresh_process(env) == ["opened", str(library.LIBRARY_PATH)]
+
+
+def test_a_missing_core_library_is_one_line_saying_what_to_do(tmp_path):
+    env = {**os.environ, library.LIBRARY_ENV: str(tmp_path / library.library_name())}
+    kind, message = _open_in_a_fresh_process(env)
+    assert kind == PortOpenError.__name__
+    assert f"EYES_OF_FIRMWARE_LIB names {tmp_path}" in message
 
 
 def test_the_emulator_command_line_serves_the_c_core():
