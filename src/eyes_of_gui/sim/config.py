@@ -330,8 +330,8 @@ OPTIONS: tuple[Option, ...] = (
            "file that keeps what PARAM_STORAGE STORE writes across runs (default: in memory)",
            "FILE"),
     Option("firmware", _choice(FIRMWARES), ("firmware",),
-           "the device's firmware: python (the model) or c (the C core of firmware/, built "
-           "with the system C compiler)", "python|c"),
+           "the device's firmware: python (the model) or c (the C core of firmware/, "
+           "compiled when the project is installed)", "python|c"),
     Option("speed", _speed, ("speed",),
            "device seconds per wall-clock second for real-time hosts; max: as fast as read",
            "X|max"),
