@@ -96,8 +96,9 @@ def test_pip_is_asked_for_ziglang_only_when_no_compiler_works(monkeypatch):
     assert eyes_of_build.get_requires_for_build_wheel() == ["wheel-of-setuptools",
                                                             core_library.ZIGLANG_REQUIREMENT]
     assert eyes_of_build.get_requires_for_build_editable() == [core_library.ZIGLANG_REQUIREMENT]
-    monkeypatch.setenv("CC", "tcc")  # the user's own choice: no zig instead, its error later
-    assert eyes_of_build.get_requires_for_build_editable() == []
+    monkeypatch.setenv("CC", "tcc")  # the user's own choice: no zig instead, and one line
+    with pytest.raises(SystemExit, match=r"^error: none$"):
+        eyes_of_build.get_requires_for_build_editable()
     monkeypatch.delenv("CC")
     monkeypatch.setattr(core_library, "find_compiler", lambda **kwargs: "gcc")
     assert eyes_of_build.get_requires_for_build_wheel() == ["wheel-of-setuptools"]

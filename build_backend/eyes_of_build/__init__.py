@@ -22,16 +22,24 @@ from setuptools.build_meta import (
 from eyes_of_build import core_library
 
 
+def _core_requirements() -> list[str]:
+    try:
+        return core_library.build_requirements()
+    except core_library.BuildError as exc:
+        raise SystemExit(f"error: {exc}") from None  # pip shows this one line, no traceback
+
+
 def get_requires_for_build_wheel(config_settings: dict | None = None) -> list[str]:
-    """setuptools' requirements, and ``ziglang`` when no C compiler works here."""
-    return [*_setuptools.get_requires_for_build_wheel(config_settings),
-            *core_library.build_requirements()]
+    """setuptools' requirements, and ``ziglang`` when no C compiler works here (looked at
+    first, so that a failure is the only line of output)."""
+    core = _core_requirements()
+    return [*_setuptools.get_requires_for_build_wheel(config_settings), *core]
 
 
 def get_requires_for_build_editable(config_settings: dict | None = None) -> list[str]:
     """As for a wheel: an editable install compiles the core too."""
-    return [*_setuptools.get_requires_for_build_editable(config_settings),
-            *core_library.build_requirements()]
+    core = _core_requirements()
+    return [*_setuptools.get_requires_for_build_editable(config_settings), *core]
 
 
 __all__ = [

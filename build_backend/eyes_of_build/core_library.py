@@ -150,11 +150,14 @@ def find_compiler(*, with_ziglang: bool = True, env: Mapping[str, str] = os.envi
 
 
 def build_requirements() -> list[str]:
-    """What the build needs from PyPI for the core: ziglang when no compiler works here."""
+    """What the build needs from PyPI for the core: ziglang when no compiler works here;
+    ``BuildError`` at once when ``$CC`` names one that does not work (no zig instead of it)."""
     try:
         find_compiler()
     except BuildError:
-        return [] if os.environ.get("CC", "").strip() else [ZIGLANG_REQUIREMENT]
+        if os.environ.get("CC", "").strip():
+            raise
+        return [ZIGLANG_REQUIREMENT]
     return []
 
 
