@@ -51,7 +51,7 @@ def settings(tmp_path):
 def c_core():
     """The C firmware core's host library, which the install compiled (the firmware tests mark
     themselves with it); without it they fail with the reason, never skip."""
-    from eyes_of_gui.sim.cfirmware import library
+    from eyes_of_gui.sim.device import library
 
     try:
         library.load()

@@ -1,7 +1,7 @@
 """The build backend's C core: which compiler it takes, what it says when there is none, that
 pip is asked for ziglang then, that the source archive carries what a wheel is built from,
 and that the library the install compiled is the one the emulator loads
-(``build_backend/eyes_of_build``, ``sim.cfirmware.library``)."""
+(``build_backend/eyes_of_build``, ``sim.device.library``)."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ import pytest
 
 import eyes_of_build
 from eyes_of_build import core_library
-from eyes_of_gui.sim.cfirmware import library
+from eyes_of_gui.sim.device import library
 
 ROOT = Path(__file__).resolve().parents[1]
 PLATFORMS = ("linux", "darwin", "win32", "freebsd14")

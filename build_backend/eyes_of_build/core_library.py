@@ -1,7 +1,7 @@
 """Compile the C firmware core's host library: find a C compiler, run it, say what is missing.
 
 The library is the core (``firmware/core/src/*.c``) and its host port
-(``firmware/port/host/host_port.c``) as one plain shared library that the emulator loads with
+(``firmware/port/host/*.c``) as one plain shared library that the emulator loads with
 ``ctypes`` (not a CPython extension): ``libeyes_host.so`` on Linux, ``libeyes_host.dylib`` on
 macOS, ``eyes_host.dll`` on Windows. The compiler is the first of these that builds a small
 shared library here: ``$CC`` when it is set (then only it); else ``cc``, ``gcc``, ``clang``
@@ -28,7 +28,7 @@ from pathlib import Path
 
 PROJECT_DIR = Path(__file__).resolve().parents[2]
 FIRMWARE_DIR = PROJECT_DIR / "firmware"
-PACKAGE = "eyes_of_gui.sim.cfirmware"
+PACKAGE = "eyes_of_gui.sim.device"
 """The package the library is installed in: its ``library`` module loads it from its folder."""
 ZIGLANG_REQUIREMENT = "ziglang>=0.17"
 """What the build backend adds to the build requirements when no other compiler is here."""
@@ -77,9 +77,9 @@ def library_name(platform: str = sys.platform) -> str:
 
 def sources(firmware_dir: Path = FIRMWARE_DIR) -> list[Path]:
     """The core's sources and the host port's, relative to ``firmware_dir``."""
-    core = sorted(path.relative_to(firmware_dir)
-                  for path in (firmware_dir / "core" / "src").glob("*.c"))
-    return [*core, Path("port/host/host_port.c")]
+    return [path.relative_to(firmware_dir)
+            for folder in ("core/src", "port/host")
+            for path in sorted((firmware_dir / folder).glob("*.c"))]
 
 
 def flags(compiler: Compiler, platform: str = sys.platform) -> list[str]:

@@ -15,16 +15,19 @@
 /* device.c */
 eyes_writer eyes_tx_writer(eyes_core *core);
 /* Frames the payload written through eyes_tx_writer with the next seq and queues it; a
- * droppable message that does not fit behind the UART's backlog is not sent (0). */
+ * droppable (stream) message that would find more than the stream budget queued with it is
+ * not sent (0). */
 int eyes_tx_send(eyes_core *core, uint8_t type, const eyes_writer *payload, int droppable);
 void eyes_send_status(eyes_core *core);
+/* A STATUS when the mode, the flags or an error bit (OVERRUN aside) changed since the last. */
+void eyes_status_on_change(eyes_core *core);
 void eyes_start(eyes_core *core);
 void eyes_stop(eyes_core *core);
 void eyes_arm_reference(eyes_core *core);
 /* A value already checked against the parameter's range; the STorM32's settings follow. */
 void eyes_set_param(eyes_core *core, unsigned index, int32_t value);
 void eyes_set_pid(eyes_core *core, unsigned axis, eyes_pid pid);
-/* Tracking on or off (the model's Firmware.tracking setter): the predictive law starts afresh
+/* Tracking on or off: the predictive law starts afresh
  * when it goes on, and takes over the RC frames. */
 void eyes_set_tracking(eyes_core *core, int on);
 extern const eyes_pid eyes_default_pid[3];

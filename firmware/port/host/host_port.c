@@ -4,6 +4,7 @@
 #include "eyes/emath.h"
 #include "eyes/messages.h"
 #include "eyes/protocol.h"
+#include "internal.h"
 
 /* ---------------------------------------------------------------- the port interface */
 
@@ -152,6 +153,12 @@ void host_handle_events(host_instance *h, uint64_t t_ns)
     eyes_handle_events(&h->core, t_ns);
 }
 
+void host_poll(host_instance *h, uint64_t t_ns)
+{
+    h->port.now_ns = t_ns;
+    eyes_poll(&h->core);
+}
+
 void host_receive(host_instance *h, uint64_t t_ns, const uint8_t *data, size_t length)
 {
     h->port.now_ns = t_ns;
@@ -257,6 +264,30 @@ int64_t host_inspect(const host_instance *h, int what)
 int32_t host_param(const host_instance *h, unsigned id)
 {
     return eyes_param(&h->core, id);
+}
+
+int host_set_param(host_instance *h, unsigned id, int32_t value)
+{
+    int index = eyes_param_index(id);
+    if (index < 0 || value < eyes_params[index].minimum || value > eyes_params[index].maximum) {
+        return -1;
+    }
+    eyes_set_param(&h->core, (unsigned)index, value);
+    return 0;
+}
+
+size_t host_flow_state(const host_instance *h, unsigned sensor, uint8_t *reference,
+                       uint32_t out[2])
+{
+    const eyes_flow *f = &h->core.flow[sensor];
+    out[0] = f->pixels_read;
+    out[1] = f->sums_done;
+    if (!h->core.has_reference) {
+        return 0;
+    }
+    size_t count = (size_t)h->core.config.width * h->core.config.height;
+    memcpy(reference, f->f0, count);
+    return count;
 }
 
 size_t host_last_flow(const host_instance *h, uint8_t *out)
@@ -439,132 +470,6 @@ uint32_t host_bench_crc(int impl, const uint8_t *data, size_t length, uint32_t r
         crc ^= host_crc32(impl, n, data, length);
     }
     return crc;
-}
-
-#define U8(i) ((uint8_t)fields[i])
-#define U16(i) ((uint16_t)fields[i])
-#define U32(i) ((uint32_t)fields[i])
-#define I32(i) ((int32_t)fields[i])
-
-size_t host_encode(uint8_t type, const int64_t *fields, const double *floats,
-                   const char *const *texts, const uint8_t *pixels, int minor, uint8_t *out)
-{
-    eyes_writer w = {out, 0, EYES_TX_MAX_PAYLOAD, 0};
-    switch (type) {
-    case EYES_HELLO_REPLY: {
-        eyes_hello_reply r = {U8(0), U8(1), texts[0], U8(2), U8(3), U8(4), U8(5), U32(6), U16(7),
-                              texts[1], U16(8)};
-        eyes_encode_hello_reply(&w, &r, minor);
-        break;
-    }
-    case EYES_PID_VALUES:
-        eyes_encode_pid_values(&w, U8(0), U16(1), U16(2), U16(3), U16(4), minor);
-        break;
-    case EYES_PARAM_VALUE:
-        eyes_encode_param_value(&w, U16(0), I32(1), U16(2), minor);
-        break;
-    case EYES_PARAM_INFO: {
-        eyes_param_info r = {U16(0), U16(1), U16(2), U16(3), U8(4), I32(5), I32(6), I32(7),
-                             I32(8), texts[0], texts[1], texts[2]};
-        eyes_encode_param_info(&w, &r);
-        break;
-    }
-    case EYES_STEREO_FRAME: {
-        size_t n = (size_t)U8(3) * U8(4);
-        eyes_sensor_frame left = {U8(5), U8(6), U16(7), pixels};
-        eyes_sensor_frame right = {U8(8), U8(9), U16(10), pixels + n};
-        eyes_encode_stereo_frame(&w, U32(0), (uint64_t)fields[1], (uint64_t)fields[2], U8(3),
-                                 U8(4), &left, &right);
-        break;
-    }
-    case EYES_FLOW: {
-        eyes_flow_report r = {U32(0), (uint64_t)fields[1], I32(2), I32(3), I32(4), I32(5), I32(6),
-                              I32(7), I32(8), U8(9), I32(10), I32(11), I32(12), I32(13)};
-        eyes_encode_flow(&w, &r);
-        break;
-    }
-    case EYES_ATTITUDE: {
-        eyes_attitude_report r;
-        r.t_us = (uint64_t)fields[0];
-        r.quat_w = (float)floats[0];
-        r.quat_x = (float)floats[1];
-        r.quat_y = (float)floats[2];
-        r.quat_z = (float)floats[3];
-        r.pitch_cdeg = I32(1);
-        r.roll_cdeg = I32(2);
-        r.yaw_cdeg = I32(3);
-        for (int i = 0; i < 3; i++) {
-            r.gyro_raw[i] = (int16_t)fields[4 + i];
-            r.accel_raw[i] = (int16_t)fields[7 + i];
-        }
-        eyes_encode_attitude(&w, &r);
-        break;
-    }
-    case EYES_STATUS: {
-        eyes_status_report r = {(uint64_t)fields[0], U8(1), U8(2), U16(3), U32(4), U32(5), U32(6),
-                                U32(7)};
-        eyes_encode_status(&w, &r);
-        break;
-    }
-    case EYES_ACK:
-        eyes_encode_ack(&w, U16(0), U8(1));
-        break;
-    case EYES_NAK:
-        eyes_encode_nak(&w, U16(0), U8(1), U8(2), minor);
-        break;
-    default:
-        return 0;
-    }
-    return w.overflow ? 0 : w.length;
-}
-
-void host_decode_command(uint8_t type, const uint8_t *payload, size_t length, int64_t out[8])
-{
-    eyes_command c;
-    memset(out, 0, 8 * sizeof(out[0]));
-    out[0] = eyes_decode_command(type, payload, length, &c);
-    if (out[0] != EYES_DECODE_OK) {
-        return;
-    }
-    switch (type) {
-    case EYES_HELLO:
-        out[1] = c.u.hello.protocol_major;
-        out[2] = c.u.hello.protocol_minor;
-        out[3] = c.u.hello.name_length;
-        out[4] = c.u.hello.name - payload; /* offset of the name's bytes */
-        break;
-    case EYES_MOVE:
-        out[1] = c.u.move.direction;
-        out[2] = c.u.move.step_cdeg;
-        break;
-    case EYES_SET_TRACKING:
-        out[1] = c.u.set_tracking.enabled;
-        break;
-    case EYES_SET_PID:
-        out[1] = c.u.set_pid.axis;
-        out[2] = c.u.set_pid.kp_centi;
-        out[3] = c.u.set_pid.ki;
-        out[4] = c.u.set_pid.kd_tenthousandths;
-        break;
-    case EYES_GET_PID:
-        out[1] = c.u.get_pid.axis;
-        break;
-    case EYES_GET_PARAM:
-        out[1] = c.u.param.param_id;
-        break;
-    case EYES_SET_PARAM:
-        out[1] = c.u.param.param_id;
-        out[2] = c.u.param.value;
-        break;
-    case EYES_GET_PARAM_INFO:
-        out[1] = c.u.get_param_info.index;
-        break;
-    case EYES_PARAM_STORAGE:
-        out[1] = c.u.param_storage.action;
-        break;
-    default:
-        break;
-    }
 }
 
 size_t host_decode_stream(const uint8_t *data, size_t length, int64_t *frames,

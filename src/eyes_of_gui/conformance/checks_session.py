@@ -40,6 +40,23 @@ def handshake(session: Session) -> Exchange:
     return exchange
 
 
+def other_major(session: Session) -> str | None:
+    """The line to say when the handshake shows a device of another major version (its
+    HELLO_REPLY, or its NAK VERSION_MISMATCH carrying its version), else None."""
+    exchange = session.hello_exchange
+    reply = session.device.hello
+    answer = exchange.answer.message if exchange is not None and exchange.answer else None
+    if reply is not None and reply.protocol_major != m.PROTOCOL_MAJOR:
+        major, minor = reply.protocol_major, reply.protocol_minor
+    elif isinstance(answer, m.Nak) and answer.code == m.NakCode.VERSION_MISMATCH \
+            and answer.device_major not in (None, m.PROTOCOL_MAJOR):
+        major, minor = answer.device_major, answer.device_minor
+    else:
+        return None
+    return (f"the device speaks protocol {major}.{minor}, another major version: this tester "
+            f"checks protocol {m.PROTOCOL_MAJOR}.x devices (update the tester or the device)")
+
+
 def check_hello(session: Session) -> None:
     """H-1 and H-2 from the handshake."""
     exchange = session.hello_exchange
@@ -79,10 +96,12 @@ def check_version_mismatch(session: Session) -> None:
         cases.add(not refused.replies, f"{len(refused.replies)} HELLO_REPLY to a HELLO of "
                   "major 2, expected none", shows(refused))
         nak = refused.answer.message if refused.answer is not None else None
-        if session.minor >= 1 and isinstance(nak, m.Nak):
-            cases.add(nak.device_major == m.PROTOCOL_MAJOR and nak.device_minor is not None,
+        hello_reply = session.device.hello
+        if session.minor >= 1 and isinstance(nak, m.Nak) and hello_reply is not None:
+            mine = (hello_reply.protocol_major, hello_reply.protocol_minor)
+            cases.add((nak.device_major, nak.device_minor) == mine,
                       f"NAK carries device version {nak.device_major}.{nak.device_minor}, "
-                      "expected 1.x (1.1)", shows(refused))
+                      f"HELLO_REPLY said {mine[0]}.{mine[1]}", shows(refused))
         cases.expect(session.exchange(m.Ping()), "NAK VERSION_MISMATCH",
                      note="a PING while refused")
         if probe is not None:
@@ -171,6 +190,24 @@ def _same_answers(first: Exchange, again: Exchange) -> bool:
     return again.answer is not None and fields(first) == fields(again)
 
 
+def _hello_duplicate(session: Session, cases: Cases, param_id: int, a: int, b: int) -> None:
+    """A retransmitted HELLO is a duplicate (section 6): the same answers, and the duplicate
+    memory it would empty if carried out again still answers SET_PARAM(b)'s retransmission."""
+    first = hello(session)
+    put = session.exchange(m.SetParam(param_id, b))
+    again = session.exchange(m.Hello(m.PROTOCOL_MAJOR, m.PROTOCOL_MINOR, HOST_NAME),
+                             seq=first.seq, flags=RETRANSMIT)
+    cases.add(_same_answers(first, again), f"retransmitted HELLO seq {first.seq}: "
+              + ("the same answers" if _same_answers(first, again) else "other answers"),
+              [*shows(first), *shows(again)])
+    session.exchange(m.SetParam(param_id, a), seq=put.seq, flags=RETRANSMIT)
+    value = session.get_param(param_id)
+    cases.add(value == b, f"value {value} after the HELLO's retransmission and SET_PARAM("
+              f"{param_id}, {a}) retransmitted as seq {put.seq} (SET_PARAM({param_id}, {b}))"
+              + ("" if value == b else ": the HELLO was carried out again, emptying the "
+                 "duplicate memory"), shows(again))
+
+
 def check_duplicates(session: Session) -> None:
     """D-1, D-2 and D-3 on SET_PARAM of one parameter."""
     probe = session.probe_param()
@@ -194,7 +231,9 @@ def check_duplicates(session: Session) -> None:
         cases.add(value == b, f"value {value} after retransmitting SET_PARAM({param_id}, {a}) "
                   f"behind SET_PARAM({param_id}, {b})" + ("" if value == b else
                                                           ": carried out a second time"), [])
-        cases.record(session, "D-1", "the same answers again, not carried out again")
+        _hello_duplicate(session, cases, param_id, a, b)
+        cases.record(session, "D-1", "the same answers again, not carried out again (a "
+                     "retransmitted HELLO too)")
     if session.wants("D-2") and not session.before_1_1("D-2"):
         sent = [session.exchange(m.SetParam(param_id, a if n % 2 == 0 else b))
                 for n in range(REMEMBERED)]
