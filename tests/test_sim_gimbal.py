@@ -138,6 +138,18 @@ def test_setpoint_moves_at_the_rc_speed_limit_and_stays_within_the_angle_limits(
     assert gimbal.at_limit
     assert gimbal.set_target_deg(GimbalAxis.PITCH, -130.0) == -120.0
     assert gimbal.set_target_deg(GimbalAxis.PITCH, 0.0) == 0.0
+    assert gimbal.at_limit  # roll is still held at its limit
+    assert gimbal.set_target_deg(GimbalAxis.ROLL, 10.0) == 10.0
+    assert not gimbal.at_limit
+
+
+def test_an_axis_at_its_limit_stays_flagged_while_another_axis_moves_freely():
+    gimbal = _gimbal()
+    gimbal.set_target_deg(GimbalAxis.YAW, 200.0)
+    gimbal.set_target_deg(GimbalAxis.PITCH, 1.0)
+    assert gimbal.axes_at_limit == [False, False, True]
+    assert gimbal.at_limit
+    gimbal.set_target_deg(GimbalAxis.YAW, 170.0)
     assert not gimbal.at_limit
 
 
@@ -178,3 +190,16 @@ def test_attitude_samples_agree_with_the_state():
     assert sample.rates_dps[0] == pytest.approx(gimbal.rate_dps(GimbalAxis.YAW), abs=1.0)
     earlier = gimbal.sample(gimbal.t_ns - 100_000_000)
     assert earlier.yaw_deg < sample.yaw_deg
+
+
+def test_estimates_at_recorded_times_interpolate_the_history_as_numpy_does():
+    gimbal = _gimbal()
+    gimbal.set_target_deg(GimbalAxis.YAW, 10.0)
+    gimbal.advance_to(300_000_000)
+    times = gimbal._history_t
+    for t_ns in (times[0] - 1, times[0], times[3], times[3] + 1_234_567, times[-1],
+                 times[-1] + 5):
+        for axis in GimbalAxis:
+            angle = float(np.interp(float(t_ns), times, gimbal._history[axis]))
+            expected = math.degrees(angle + gimbal._est_error_at(axis, t_ns))
+            assert gimbal.estimated_at_deg(axis, t_ns) == expected

@@ -74,8 +74,9 @@ def test_the_predictive_law_moves_the_set_point_on_every_rc_frame_at_its_slew_li
 
 
 def test_the_reference_is_renewed_so_the_flow_stays_in_range():
+    # The window's flow (TRACK_TARGET 0) is what needs its reference renewed.
     session = _tracking(SceneOptions(name="walker", path="sweep", target_speed_dps=40.0,
-                                     amplitude_deg=60.0, start_s=2.0))
+                                     amplitude_deg=60.0, start_s=2.0), TRACK_TARGET=0)
     firmware = session.emu.firmware
     seen = set()
     for _ in range(15):
@@ -92,6 +93,7 @@ def test_the_reference_is_renewed_so_the_flow_stays_in_range():
 @pytest.mark.parametrize("roll_permille", [0, 250])
 def test_roll_follows_the_measured_rotation(roll_permille):
     session = _Session(EmulatorConfig(seed=1, scene=SceneOptions(name="lab")))
+    session.command(m.SetParam(m.ParamId.TRACK_TARGET, 0))  # the window's flow measures roll
     session.command(m.SetParam(m.ParamId.TRACK_ROLL_PERMILLE, roll_permille))
     session.run(0.5)
     session.command(m.SetReference())

@@ -65,7 +65,7 @@ uint16_t eyes_error_bits(const eyes_core *core)
     unsigned bits = 0;
     bits |= core->sensor_dead[0] ? EYES_ERROR_SENSOR_LEFT : 0u;
     bits |= core->sensor_dead[1] ? EYES_ERROR_SENSOR_RIGHT : 0u;
-    bits |= core->at_limit ? EYES_ERROR_GIMBAL_LIMIT : 0u;
+    bits |= core->at_limit_axes ? EYES_ERROR_GIMBAL_LIMIT : 0u;
     bits |= core->overrun ? EYES_ERROR_OVERRUN : 0u;
     return (uint16_t)bits;
 }
@@ -182,11 +182,17 @@ static eyes_tracking_gains tracking_gains(const eyes_core *core)
     eyes_tracking_gains g;
     g.alpha_permille = PARAM(core, TRACK_ALPHA_PERMILLE);
     g.beta_permille = PARAM(core, TRACK_BETA_PERMILLE);
-    g.lead_us = (int64_t)PARAM(core, TRACK_LEAD_MS) * 1000;
+    /* the region's filter extrapolates an acceleration too: it wants less lead */
+    g.lead_us = (int64_t)(PARAM(core, TRACK_TARGET) == EYES_TARGET_REGION
+                              ? PARAM(core, TRACK_REGION_LEAD_MS)
+                              : PARAM(core, TRACK_LEAD_MS))
+                * 1000;
     g.renew_permille = PARAM(core, TRACK_RENEW_PERMILLE);
     g.roll_permille = PARAM(core, TRACK_ROLL_PERMILLE);
     g.fov_cdeg = PARAM(core, LENS_FOV_CDEG);
     g.width = core->config.width;
+    g.pitch_limit_cdeg = (int64_t)PARAM(core, PITCH_LIMIT_DEG) * 100;
+    g.yaw_limit_cdeg = (int64_t)PARAM(core, YAW_LIMIT_DEG) * 100;
     return g;
 }
 
@@ -203,6 +209,13 @@ static void track_rc_frame(eyes_core *core, uint64_t t_ns)
     has_roll = has_roll && PARAM(core, TRACK_ROLL_PERMILLE) > 0;
     eyes_rc_send_now(core, (double)pitch / 100.0, (double)yaw / 100.0, has_roll,
                      (double)roll / 100.0);
+}
+
+/* A changed angle limit applies to the setpoint in force: it goes out again on the next RC
+ * frame, clamped to the new limit (GIMBAL_LIMIT if it was beyond it). */
+static void reclamp(eyes_core *core, unsigned axis)
+{
+    eyes_rc_command(core, core->t_ns, axis, eyes_rc_commanded_deg(core, axis));
 }
 
 void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
@@ -225,12 +238,15 @@ void eyes_set_param(eyes_core *core, unsigned index, int32_t value)
         break;
     case EYES_P_PITCH_LIMIT_DEG:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_ANGLE_LIMIT, EYES_AXIS_PITCH, value);
+        reclamp(core, EYES_AXIS_PITCH);
         break;
     case EYES_P_ROLL_LIMIT_DEG:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_ANGLE_LIMIT, EYES_AXIS_ROLL, value);
+        reclamp(core, EYES_AXIS_ROLL);
         break;
     case EYES_P_YAW_LIMIT_DEG:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_ANGLE_LIMIT, EYES_AXIS_YAW, value);
+        reclamp(core, EYES_AXIS_YAW);
         break;
     case EYES_P_MOTOR_PITCH_ON:
         eyes_port_gimbal_config(core->port, EYES_GIMBAL_MOTOR, EYES_AXIS_PITCH, value);
@@ -293,6 +309,9 @@ static void acquire(eyes_core *core, uint64_t t_ns)
     for (uint32_t k = core->pixels_read; k < done; k++) {
         uint64_t t_pixel = core->frame_start_ns + c->t3_ns + (uint64_t)k * (c->t1_ns + c->t2_ns)
                            + c->t1_ns;
+        if (k % c->width == 0) {
+            eyes_target_sample_row(core, k / c->width, t_pixel);
+        }
         for (unsigned side = 0; side < EYES_SENSORS; side++) {
             int reg = eyes_port_sensor_read_pixel(core->port, side, k, t_pixel);
             uint8_t value = 0;
@@ -469,7 +488,11 @@ static int report_flow(eyes_core *core, uint32_t frame_id, uint64_t t_end_ns)
         measurement(core, &f, fused.valid, left_valid && right_valid, frame);
         core->last_measurement_valid = 1;
         eyes_tracking_gains gains = tracking_gains(core);
-        renew = eyes_predictive_measure(&core->predictive, frame, &gains) && core->tracking;
+        if (PARAM(core, TRACK_TARGET) == EYES_TARGET_REGION) {
+            eyes_track_region(core, frame, &gains);
+        } else {
+            renew = eyes_predictive_measure(&core->predictive, frame, &gains) && core->tracking;
+        }
         int64_t next_rc_us = (int64_t)(eyes_next_rc_frame_ns(t_end_ns) / NS_PER_US);
         if (fused.valid) {
             int64_t dx, dy;
@@ -560,6 +583,7 @@ static void end_frame(eyes_core *core, uint64_t t_end_ns)
             }
         }
     }
+    eyes_target_keep(core);
     begin_frame(core, t_end_ns);
 }
 

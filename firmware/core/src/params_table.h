@@ -49,16 +49,20 @@
 #define EYES_PX_TRACK_SLEW_DPS 21 /* its index in the table */
 #define EYES_P_LENS_FOV_CDEG 23
 #define EYES_PX_LENS_FOV_CDEG 22 /* its index in the table */
-#define EYES_PARAM_COUNT 23
+#define EYES_P_TRACK_TARGET 24
+#define EYES_PX_TRACK_TARGET 23 /* its index in the table */
+#define EYES_P_TRACK_REGION_LEAD_MS 25
+#define EYES_PX_TRACK_REGION_LEAD_MS 24 /* its index in the table */
+#define EYES_PARAM_COUNT 25
 
 #define EYES_PARAMS_TABLE \
     {1, 0, 1, 4, 1, "FLOW_DREF", "px", "reference shift dx_ref = dy_ref of the interpolation"}, \
     {2, 0, 0, 2000, 500, "TRACK_GAIN_PERMILLE", "1/1000", "share of the fused flow corrected per frame"}, \
-    {3, 0, 0, 100, 40, "SPEED_LIMIT_DPS", "deg/s", "largest gimbal setpoint speed (STorM32 RC speed limit)"}, \
+    {3, 0, 0, 100, 40, "SPEED_LIMIT_DPS", "deg/s", "largest gimbal setpoint speed (STorM32 RC speed limit; 0: none)"}, \
     {4, 0, 0, 120, 120, "PITCH_LIMIT_DEG", "deg", "pitch setpoint is clamped to +-this"}, \
     {5, 0, 0, 45, 45, "ROLL_LIMIT_DEG", "deg", "roll setpoint is clamped to +-this"}, \
     {6, 0, 0, 180, 180, "YAW_LIMIT_DEG", "deg", "yaw setpoint is clamped to +-this"}, \
-    {7, 0, 0, 100, 1, "FRAME_STREAM_DIVIDER", "frames", "send every n-th STEREO_FRAME (0: none); flow uses every frame"}, \
+    {7, 0, 0, 100, 1, "FRAME_STREAM_DIVIDER", "frames", "send the frames whose frame_id is a multiple of n (0: none)"}, \
     {8, 2, 0, 1, 0, "FLOW_METHOD", "enum", "0: the paper's one-step interpolation; 1: refined (to 2 px)"}, \
     {9, 0, 0, 1000, 10, "ATTITUDE_PERIOD_MS", "ms", "ATTITUDE stream period (0: off)"}, \
     {10, 0, 0, 10000, 200, "STATUS_PERIOD_MS", "ms", "STATUS stream period (0: only on change)"}, \
@@ -74,6 +78,8 @@
     {20, 0, 0, 1000, 750, "TRACK_RENEW_PERMILLE", "1/1000", "new reference past this share of the flow's range (0: never)"}, \
     {21, 0, 0, 1000, 100, "TRACK_ROLL_PERMILLE", "1/1000", "predictive: share of the measured rotation corrected (roll)"}, \
     {22, 0, 0, 1000, 100, "TRACK_SLEW_DPS", "deg/s", "predictive: gimbal setpoint speed limit while tracking (0: none)"}, \
-    {23, 0, 1000, 18000, 10000, "LENS_FOV_CDEG", "0.01 deg", "lens field of view across the width (equidistant lens)"}
+    {23, 0, 1000, 18000, 10000, "LENS_FOV_CDEG", "0.01 deg", "lens field of view across the width (equidistant lens)"}, \
+    {24, 2, 0, 1, 1, "TRACK_TARGET", "enum", "predictive: 0 the window's flow; 1 the moving region"}, \
+    {25, 0, 0, 1000, 25, "TRACK_REGION_LEAD_MS", "ms", "predictive, moving region: set-point lead (gimbal lag)"}
 
 #endif

@@ -1,4 +1,5 @@
-/* The predictive tracking law (docs/tracking.md). */
+/* The predictive tracking law (docs/tracking.md): the alpha-beta filters, fed by the flow or by
+ * the moving region (target.c), bounded by the gimbal's stops. */
 #include "eyes/tracking.h"
 
 #include <string.h>
@@ -24,9 +25,22 @@ int64_t eyes_cdeg_to_flow_q(int64_t angle_cdeg, int64_t fov_cdeg, int64_t width)
     return eyes_round_divide(angle_cdeg * width * EYES_FLOW_SCALE, fov_cdeg);
 }
 
+static int64_t clamp64(int64_t v, int64_t limit)
+{
+    return v > limit ? limit : (v < -limit ? -limit : v);
+}
+
 static int64_t filter_at(const eyes_axis_filter *f, int64_t t_us)
 {
-    return f->bearing_cdeg + eyes_round_divide(f->rate_cdeg_s * (t_us - f->t_us), US_PER_S);
+    int64_t dt = t_us - f->t_us;
+    int64_t at = f->bearing_cdeg + eyes_round_divide(f->rate_cdeg_s * dt, US_PER_S);
+    if (f->accel_cdeg_s2 != 0) {
+        int64_t reach = dt > EYES_TRACK_ACCEL_HORIZON_US ? EYES_TRACK_ACCEL_HORIZON_US : dt;
+        /* a dt^2 / 2, in two steps so that the products stay within int64 */
+        at += eyes_round_divide(eyes_round_divide(f->accel_cdeg_s2 * reach, US_PER_S) * reach,
+                                2 * US_PER_S);
+    }
+    return at;
 }
 
 /* One measurement; rate increments wait one frame for a residual of the same sign and at
@@ -65,8 +79,62 @@ static void filter_hold(eyes_axis_filter *f, int64_t t_us)
 {
     if (f->ready) {
         f->bearing_cdeg = filter_at(f, t_us);
-        f->rate_cdeg_s = f->pending_cdeg_s = f->residual_cdeg = 0;
+        f->rate_cdeg_s = f->pending_cdeg_s = f->residual_cdeg = f->accel_cdeg_s2 = 0;
         f->t_us = t_us;
+    }
+}
+
+/* A bearing past the gimbal's stop is held at the stop, with no rate further out: the filter
+ * does not wind up against a limit, and follows at once when the target comes back. */
+static void filter_bound(eyes_axis_filter *f, int64_t limit_cdeg)
+{
+    if (!f->ready || limit_cdeg <= 0) {
+        return;
+    }
+    if (f->bearing_cdeg > limit_cdeg || f->bearing_cdeg < -limit_cdeg) {
+        int outward = f->bearing_cdeg > 0 ? 1 : -1;
+        f->bearing_cdeg = outward * limit_cdeg;
+        if (f->rate_cdeg_s * outward > 0) {
+            f->rate_cdeg_s = 0;
+        }
+        if (f->pending_cdeg_s * outward > 0) {
+            f->pending_cdeg_s = 0;
+        }
+        if (f->accel_cdeg_s2 * outward > 0) {
+            f->accel_cdeg_s2 = 0;
+        }
+        f->residual_cdeg = 0;
+    }
+}
+
+static void bound_axes(eyes_predictive *law, const eyes_tracking_gains *gains)
+{
+    filter_bound(&law->pitch, gains->pitch_limit_cdeg);
+    filter_bound(&law->yaw, gains->yaw_limit_cdeg);
+}
+
+/* Roll from the two sensors' rotation, whichever way the target is found. */
+static void measure_roll(eyes_predictive *law, const eyes_measurement *frame,
+                         const eyes_tracking_gains *gains)
+{
+    if (frame->rotation_valid) {
+        int64_t rotation_cdeg = eyes_flow_q_to_cdeg(law->offset_rotation_q + frame->rotation_q,
+                                                    gains->fov_cdeg, gains->width);
+        /* a plate rolled clockwise (+roll) moves the left image down and the right one up */
+        int64_t roll = frame->roll_cdeg
+                       - eyes_round_divide(rotation_cdeg * PERMILLE,
+                                           EYES_TRACK_ROLL_LEVER_PERMILLE);
+        filter_update(&law->roll, roll, frame->t_exposure_us, gains->roll_permille, 0);
+    }
+}
+
+static void coast(eyes_predictive *law, int64_t t_us)
+{
+    law->invalid_frames++;
+    if (law->invalid_frames >= EYES_TRACK_COAST_FRAMES) {
+        filter_hold(&law->pitch, t_us);
+        filter_hold(&law->yaw, t_us);
+        filter_hold(&law->roll, t_us);
     }
 }
 
@@ -80,12 +148,7 @@ int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
 {
     int64_t fov = gains->fov_cdeg, width = gains->width;
     if (!frame->fused_valid) {
-        law->invalid_frames++;
-        if (law->invalid_frames >= EYES_TRACK_COAST_FRAMES) {
-            filter_hold(&law->pitch, frame->t_exposure_us);
-            filter_hold(&law->yaw, frame->t_exposure_us);
-            filter_hold(&law->roll, frame->t_exposure_us);
-        }
+        coast(law, frame->t_exposure_us);
         law->has_position = 0;
         law->motion_dx_q = law->motion_dy_q = 0;
         /* start again from this frame, with the target where the filter expects it */
@@ -122,19 +185,77 @@ int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                   gains->beta_permille);
     filter_update(&law->pitch, pitch, frame->t_exposure_us, gains->alpha_permille,
                   gains->beta_permille);
-    if (frame->rotation_valid) {
-        int64_t rotation_cdeg = eyes_flow_q_to_cdeg(law->offset_rotation_q + frame->rotation_q,
-                                                    fov, width);
-        /* a plate rolled clockwise (+roll) moves the left image down and the right one up */
-        int64_t roll = frame->roll_cdeg
-                       - eyes_round_divide(rotation_cdeg * PERMILLE,
-                                           EYES_TRACK_ROLL_LEVER_PERMILLE);
-        filter_update(&law->roll, roll, frame->t_exposure_us, gains->roll_permille, 0);
-    }
+    measure_roll(law, frame, gains);
+    bound_axes(law, gains);
     int64_t limit = eyes_round_divide(frame->range_q * gains->renew_permille, PERMILLE);
     int64_t reach = abs64(frame->fused_dx_q) > abs64(frame->fused_dy_q) ? abs64(frame->fused_dx_q)
                                                                         : abs64(frame->fused_dy_q);
     return gains->renew_permille > 0 && reach > limit;
+}
+
+/* The moving region's bearing: an alpha-beta-gamma filter (bearing, rate, acceleration). A
+ * walker's bearing accelerates as they come closest; a constant-rate filter lags there and
+ * overshoots where they slow down. */
+static void filter_track(eyes_axis_filter *f, int64_t measured_cdeg, int64_t t_us)
+{
+    int64_t dt = t_us - f->t_us;
+    if (!f->ready || dt <= 0) {
+        f->bearing_cdeg = measured_cdeg;
+        f->rate_cdeg_s = f->accel_cdeg_s2 = f->pending_cdeg_s = f->residual_cdeg = 0;
+        f->t_us = t_us;
+        f->ready = 1;
+        return;
+    }
+    int64_t predicted = filter_at(f, t_us);
+    int64_t rate = f->rate_cdeg_s + eyes_round_divide(f->accel_cdeg_s2 * dt, US_PER_S);
+    int64_t residual = measured_cdeg - predicted;
+    f->bearing_cdeg = predicted + eyes_round_divide(EYES_TRACK_REGION_ALPHA * residual, PERMILLE);
+    rate += eyes_round_divide(EYES_TRACK_REGION_BETA * residual * US_PER_S, PERMILLE * dt);
+    f->rate_cdeg_s = clamp64(rate, EYES_TRACK_MAX_RATE_CDEG_S);
+    /* 2 gamma r / dt^2, in two steps */
+    int64_t accel = eyes_round_divide(2 * EYES_TRACK_REGION_GAMMA * residual * US_PER_S,
+                                      PERMILLE * dt);
+    accel = f->accel_cdeg_s2 + eyes_round_divide(accel * US_PER_S, dt);
+    f->accel_cdeg_s2 = clamp64(accel, EYES_TRACK_MAX_ACCEL_CDEG_S2);
+    f->t_us = t_us;
+}
+
+void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
+                             const eyes_measurement *frame, const eyes_tracking_gains *gains)
+{
+    /* roll holds: the sensors' rotation is measured against the flow's reference, which the
+     * region never renews, and a roll between two frames would turn the one it is found against */
+    if (!law->yaw.ready || !law->pitch.ready) {
+        /* before anything moved: aim where the platform looks (so roll goes out too) */
+        filter_update(&law->yaw, frame->yaw_cdeg, frame->t_exposure_us, 0, 0);
+        filter_update(&law->pitch, frame->pitch_cdeg, frame->t_exposure_us, 0, 0);
+        law->restart = 1;
+    }
+    if (!fix->valid) {
+        /* nothing moved: the target stopped (or left); hold where it was last seen, and start
+         * afresh from the next fix */
+        law->invalid_frames++;
+        filter_hold(&law->yaw, frame->t_exposure_us);
+        filter_hold(&law->pitch, frame->t_exposure_us);
+        law->restart = 1;
+        return;
+    }
+    if (law->restart) {
+        law->yaw.ready = 0;
+        law->restart = 0;
+    }
+    law->invalid_frames = 0;
+    filter_track(&law->yaw, fix->yaw_cdeg, fix->t_us);
+    /* pitch stays where the platform looked when the target was found: a person's moving
+     * parts (legs, arms) are not where their face is, and at 1 m they fill the view's height */
+    filter_update(&law->pitch, frame->pitch_cdeg, fix->t_us, 0, 0);
+    bound_axes(law, gains);
+}
+
+int eyes_predictive_expected_yaw(const eyes_predictive *law, int64_t t_us, int64_t *yaw_cdeg)
+{
+    *yaw_cdeg = law->yaw.ready ? filter_at(&law->yaw, t_us) : 0;
+    return law->yaw.ready;
 }
 
 void eyes_predictive_rebase(eyes_predictive *law, const eyes_measurement *frame)

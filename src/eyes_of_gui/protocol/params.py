@@ -39,6 +39,8 @@ class ParamId(enum.IntEnum):
     TRACK_ROLL_PERMILLE = 21
     TRACK_SLEW_DPS = 22
     LENS_FOV_CDEG = 23
+    TRACK_TARGET = 24
+    TRACK_REGION_LEAD_MS = 25
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,7 +70,7 @@ PARAMS: dict[int, Param] = {
         Param(ParamId.TRACK_GAIN_PERMILLE, "TRACK_GAIN_PERMILLE", "1/1000", 0, 2000, 500,
               "share of the fused flow corrected per frame"),
         Param(ParamId.SPEED_LIMIT_DPS, "SPEED_LIMIT_DPS", "deg/s", 0, 100, 40,
-              "largest gimbal setpoint speed (STorM32 RC speed limit)"),
+              "largest gimbal setpoint speed (STorM32 RC speed limit; 0: none)"),
         Param(ParamId.PITCH_LIMIT_DEG, "PITCH_LIMIT_DEG", "deg", 0, 120, 120,
               "pitch setpoint is clamped to +-this"),
         Param(ParamId.ROLL_LIMIT_DEG, "ROLL_LIMIT_DEG", "deg", 0, 45, 45,
@@ -76,7 +78,7 @@ PARAMS: dict[int, Param] = {
         Param(ParamId.YAW_LIMIT_DEG, "YAW_LIMIT_DEG", "deg", 0, 180, 180,
               "yaw setpoint is clamped to +-this"),
         Param(ParamId.FRAME_STREAM_DIVIDER, "FRAME_STREAM_DIVIDER", "frames", 0, 100, 1,
-              "send every n-th STEREO_FRAME (0: none); flow uses every frame"),
+              "send the frames whose frame_id is a multiple of n (0: none)"),
         Param(ParamId.FLOW_METHOD, "FLOW_METHOD", "enum", 0, 1, 0,
               "0: the paper's one-step interpolation; 1: refined (to 2 px)",
               ParamKind.ENUM),
@@ -114,6 +116,11 @@ PARAMS: dict[int, Param] = {
               "predictive: gimbal setpoint speed limit while tracking (0: none)"),
         Param(ParamId.LENS_FOV_CDEG, "LENS_FOV_CDEG", "0.01 deg", 1000, 18000, 10000,
               "lens field of view across the width (equidistant lens)"),
+        Param(ParamId.TRACK_TARGET, "TRACK_TARGET", "enum", 0, 1, 1,
+              "predictive: 0 the window's flow; 1 the moving region",
+              ParamKind.ENUM),
+        Param(ParamId.TRACK_REGION_LEAD_MS, "TRACK_REGION_LEAD_MS", "ms", 0, 1000, 25,
+              "predictive, moving region: set-point lead (gimbal lag)"),
     )
 }
 PARAMS_BY_NAME: dict[str, Param] = {p.name: p for p in PARAMS.values()}

@@ -17,6 +17,7 @@ from typing import Any
 from urllib.parse import parse_qsl, urlencode, urlsplit
 
 from eyes_of_gui.protocol.transports import DEFAULT_BAUDRATE
+from eyes_of_gui.sim.photos import PHOTOS, photo_name
 from eyes_of_gui.sim.scene import DEFAULT_SCENE, SCENES, SceneOptions
 from eyes_of_gui.sim.targets import PATHS
 from eyes_of_gui.sim.timing import (
@@ -83,6 +84,9 @@ class FaultConfig:
 
 
 PROTOCOL_VERSIONS = ("1.1", "1.0")
+BOARDS = ("host", "nucleo")
+"""``board``: the C core on the host port (the emulator's device) or the NUCLEO twin, which runs
+the real NUCLEO-L476RG image on an emulated STM32L476 (sim/twin)."""
 
 
 @dataclass(frozen=True)
@@ -105,6 +109,9 @@ class EmulatorConfig:
     """The protocol version the firmware answers as: "1.1", or "1.0" as an older board."""
     flash: str | None = None
     """File that keeps the parameter flash across runs (None: in memory)."""
+    board: str = "host"
+    """"host": the C core built for the host; "nucleo": the board twin running the NUCLEO
+    image."""
 
     @property
     def protocol_minor(self) -> int:
@@ -118,6 +125,9 @@ class EmulatorConfig:
         if self.timing == "paper" and (self.width, self.height) != (ADNS2610_SIZE,) * 2:
             raise ValueError(f"timing=paper is the {ADNS2610_SIZE}x{ADNS2610_SIZE} ADNS-2610; "
                              "use timing=fast for other sizes")
+        if self.board == "nucleo" and self.timing != "paper":
+            raise ValueError("board=nucleo runs the NUCLEO image, whose readout is the paper's: "
+                             "leave timing at paper")
         self.sensor_timing()
 
     def sensor_timing(self) -> SensorTiming:
@@ -300,6 +310,10 @@ OPTIONS: tuple[Option, ...] = (
            "equirectangular image (PNG, JPEG, PGM...), width = 2 x height, instead of the "
            "procedural panorama",
            "FILE"),
+    Option("photo", _optional(photo_name), ("scene", "photo"),
+           "a real photograph around the platform instead of the procedural panorama: "
+           + ", ".join(PHOTOS) + " (all but hopper need scikit-image), or an image file",
+           "NAME|FILE"),
     Option("mode", _choice(POWER_ON_MODES), ("mode",),
            "what the firmware does at power-on: " + ", ".join(POWER_ON_MODES), "MODE"),
     Option("baud", _positive_int, ("baud",), "UART speed of the device, bit/s", "BAUD"),
@@ -325,6 +339,10 @@ OPTIONS: tuple[Option, ...] = (
     Option("flash", _optional(str), ("flash",),
            "file that keeps what PARAM_STORAGE STORE writes across runs (default: in memory)",
            "FILE"),
+    Option("board", _choice(BOARDS), ("board",),
+           "host (the C core on the host, the emulator's device) or nucleo: the real "
+           "NUCLEO-L476RG image on an emulated STM32L476 with its sensors and gimbal (needs the "
+           "ARM tools)", "host|nucleo"),
     Option("speed", _speed, ("speed",),
            "device seconds per wall-clock second for real-time hosts; max: as fast as read",
            "X|max"),

@@ -75,7 +75,10 @@ def _rhombus(figure: Figure, result: ExperimentResult) -> None:
 
 def _timing(figure: Figure, result: ExperimentResult) -> None:
     frames = result.series["frames"].columns
-    acq_axes, latency_axes = figure.subplots(2, 1)
+    if "latency" not in result.series:  # the board twin: the frame timing only
+        acq_axes, latency_axes = figure.subplots(1, 1), None
+    else:
+        acq_axes, latency_axes = figure.subplots(2, 1)
     acq = _panel(acq_axes, "Frame acquisition time (STEREO_FRAME end - start; paper "
                  f"{PAPER_FRAME_MS:g} ms)", "frame", "time (ms)")
     acquisition_ms = np.round((frames["t_end_s"] - frames["t_start_s"]) * 1e6) / 1e3
@@ -83,6 +86,8 @@ def _timing(figure: Figure, result: ExperimentResult) -> None:
              color=COLOURS[0])
     acq.axhline(PAPER_FRAME_MS, color=COLOURS[1], linestyle="--")
     acq.set_ylim(200.0, 220.0)
+    if latency_axes is None:
+        return
     lat = result.series["latency"].columns
     plot = _panel(latency_axes, "Tracked step of a light source, paper profile (paper latency "
                   "450 ms; vertical: the mean latency over event phases)",
@@ -98,7 +103,7 @@ def _timing(figure: Figure, result: ExperimentResult) -> None:
 
 def _track(figure: Figure, result: ExperimentResult) -> None:
     walk_axes, scenes_axes, sweep_axes = figure.subplots(3, 1)
-    walk = _panel(walk_axes, "A person crossing at 1.4 m/s, 1.5 m away, plain wall (paper flow)",
+    walk = _panel(walk_axes, "A person crossing at 1.4 m/s, 1.5 m away, plain wall",
                   "time after the person starts (s)", "angle (deg)")
     first = True
     for index, key in enumerate(k for k in result.series if k.startswith("error_")):
@@ -107,23 +112,23 @@ def _track(figure: Figure, result: ExperimentResult) -> None:
             walk.plot(cols["t_s"], cols["target_deg"], color=COLOURS[1], linewidth=2,
                       linestyle="--", label="person")
             first = False
-        law = key.removeprefix("error_")
+        law, method = key.removeprefix("error_").split("_")
         walk.plot(cols["t_s"], cols["yaw_deg"], color=COLOURS[(index * 2) % 6], linewidth=2,
-                  label=f"heading, {law} law")
+                  label=f"heading, {law} law, {method}")
         walk.plot(cols["t_s"], cols["error_deg"], color=COLOURS[(index * 2) % 6], linewidth=1,
-                  linestyle=":", label=f"error, {law} law")
+                  linestyle=":", label=f"error, {law} law, {method}")
     walk.set_ylim(-90, 90)
     walk.legend(loc="upper left", fontsize=8)
     runs = result.runs.columns if result.runs is not None else {}
     scenes = _panel(scenes_axes, "Each walk: RMS (bar) and largest (dot) error, start to finish",
                     "scene, law and flow", "error (deg)")
     walks = [i for i, name in enumerate(runs.get("scene", [])) if name != "constant"]
-    labels = [f"{runs['scene'][i]}\n{runs['control'][i]}/{runs['method'][i]}" for i in walks]
+    labels = [f"{runs['scene'][i]}, {runs['control'][i]}/{runs['method'][i]}" for i in walks]
     positions = np.arange(len(walks))
     scenes.bar(positions, [runs["rms_error_deg"][i] for i in walks], color=COLOURS[0])
     scenes.plot(positions, [runs["max_error_deg"][i] for i in walks], linestyle="none",
                 marker="o", color=COLOURS[1])
-    scenes.set_xticks(positions, labels, fontsize=7)
+    scenes.set_xticks(positions, labels, fontsize=6, rotation=90)
     limit_deg = tracked_error_limit_deg(EmulatorConfig.from_query(result.config))
     scenes.axhline(limit_deg / 2, color=COLOURS[2], linewidth=1, linestyle="--")
     scenes.set_yscale("log")
@@ -146,7 +151,7 @@ DRAWERS: dict[str, Callable[[Figure, ExperimentResult], None]] = {
 
 def save_png(result: ExperimentResult, path: Path) -> Path:
     """Draw ``result`` and write it as a PNG at ``path``; returns the path."""
-    rows = {"step": 1, "track": 3}.get(result.name, 2)
+    rows = {"step": 1, "track": 4}.get(result.name, 2)
     figure = Figure(figsize=(WIDTH_PX / DPI, rows * ROW_HEIGHT_PX / DPI), dpi=DPI,
                     layout="constrained")
     FigureCanvasAgg(figure)

@@ -10,14 +10,23 @@
 
 #include <stdint.h>
 
+#include "eyes/target.h"
+
 #define EYES_TRACK_MAX_RATE_CDEG_S 60000
 #define EYES_TRACK_COAST_FRAMES 3
 #define EYES_TRACK_ROLL_LEVER_PERMILLE 140
 #define EYES_TRACK_MAX_SHIFT_PX 3
+/* TRACK_TARGET 1: an alpha-beta-gamma filter on the moving region's yaw bearing (1/1000) */
+#define EYES_TRACK_REGION_ALPHA 900
+#define EYES_TRACK_REGION_BETA 600
+#define EYES_TRACK_REGION_GAMMA 150
+#define EYES_TRACK_MAX_ACCEL_CDEG_S2 50000   /* 500 deg/s^2 */
+#define EYES_TRACK_ACCEL_HORIZON_US 600000   /* the acceleration is extrapolated this far at most */
 
 typedef struct {
     int64_t alpha_permille, beta_permille, lead_us, renew_permille, roll_permille, fov_cdeg;
     int64_t width;
+    int64_t pitch_limit_cdeg, yaw_limit_cdeg; /* the gimbal's stops: no bearing beyond them */
 } eyes_tracking_gains;
 
 typedef struct {
@@ -30,6 +39,7 @@ typedef struct {
 
 typedef struct {
     int64_t bearing_cdeg, rate_cdeg_s, t_us, pending_cdeg_s, residual_cdeg;
+    int64_t accel_cdeg_s2; /* TRACK_TARGET 1 only; 0 otherwise */
     uint8_t ready;
 } eyes_axis_filter;
 
@@ -42,6 +52,7 @@ typedef struct {
     int64_t motion_dx_q, motion_dy_q; /* how far it moved between the last two such frames */
     uint8_t has_next_offsets;
     int64_t next_dx_q, next_dy_q;
+    uint8_t restart; /* TRACK_TARGET 1: the next fix starts the yaw filter afresh */
 } eyes_predictive;
 
 /* lens.py: a displacement in 1/256 px as cdeg, and back. */
@@ -52,6 +63,12 @@ void eyes_predictive_reset(eyes_predictive *law);
 /* One frame: 1 when the reference should be renewed to this frame. */
 int eyes_predictive_measure(eyes_predictive *law, const eyes_measurement *frame,
                             const eyes_tracking_gains *gains);
+/* One frame with TRACK_TARGET 1: the moving region's bearing (or none) instead of the flow, in
+ * yaw; pitch holds the attitude of the first frame with a fix; roll holds. */
+void eyes_predictive_observe(eyes_predictive *law, const eyes_target_fix *fix,
+                             const eyes_measurement *frame, const eyes_tracking_gains *gains);
+/* The yaw bearing the law expects at t_us; 0 when it has measured nothing yet. */
+int eyes_predictive_expected_yaw(const eyes_predictive *law, int64_t t_us, int64_t *yaw_cdeg);
 /* The frame just measured became the reference. */
 void eyes_predictive_rebase(eyes_predictive *law, const eyes_measurement *frame);
 /* The whole-pixel shift to measure the next frame around (the paper's method, while

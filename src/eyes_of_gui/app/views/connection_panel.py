@@ -1,8 +1,10 @@
 """Connection panel: port list, baud rate, emulator options, connect/disconnect (GUI thread).
 
-The port combo lists the emulator, then the serial ports (likely platforms marked), or takes any
-URL typed in; the panel only asks (``connect_requested``), the bridge opens. In replay mode
-(``set_replay``) it shows ``replay: <file>`` and its button closes the recording.
+The port combo lists the emulator, the emulators running on a pty or TCP port, the serial
+ports (likely platforms marked) and the recent ports, or takes any URL typed in; a device that
+appears elsewhere while the one lost is looked for is offered (``offer``). The panel only asks
+(``connect_requested``), the bridge opens. In replay mode (``set_replay``) it shows
+``replay: <file>`` and its button closes the recording.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSizePolicy,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
 
+from eyes_of_gui.app.model.endpoints import running_emulators
 from eyes_of_gui.app.startup import DEMO_SCENE
 from eyes_of_gui.app.theme import state_style
 from eyes_of_gui.app.views.elided_label import ElidedLabel
@@ -36,6 +40,9 @@ logger = logging.getLogger(__name__)
 
 EMULATOR_ITEM = "emulator"
 BAUD_RATES = (115_200, 230_400, 460_800, 921_600, 1_000_000, 2_000_000)
+SCENE_TIP = "What the emulated cameras look at"
+TIMING_TIP = "paper: the real sensor's 4.7 frames/s; fast: as fast as possible"
+BAUD_TIP = "Baud rate (the ST-Link virtual COM port and USB CDC ignore it)"
 
 def describe_device(info: HelloReply | None) -> str:
     """Firmware and sensor geometry from the handshake, or why there is none."""
@@ -57,6 +64,8 @@ class ConnectionPanel(QWidget):
     """One row: port, refresh, baud, scene, timing, auto-reconnect, connect, state."""
 
     connect_requested = Signal(str, int)
+    offer_taken = Signal(str, int)
+    """The offered port was chosen: connect there instead (url, baud rate)."""
     disconnect_requested = Signal()
     close_recording_requested = Signal()
     auto_reconnect_changed = Signal(bool)
@@ -66,6 +75,10 @@ class ConnectionPanel(QWidget):
         self.setObjectName("connectionPanel")
         self._connected = False
         self._replay_name: str | None = None
+        self._recent: list[str] = []
+        self._offered: str | None = None
+        self.offer_button = QToolButton(objectName="offerPortButton", visible=False)
+        self.offer_button.clicked.connect(self._take_offer)
 
         self.port_combo = QComboBox(
             objectName="portCombo", editable=True, insertPolicy=QComboBox.InsertPolicy.NoInsert,
@@ -77,18 +90,15 @@ class ConnectionPanel(QWidget):
         self.refresh_button = QPushButton("Refresh", objectName="refreshPortsButton",
                                           toolTip="List the serial ports again")
         self.baud_combo = QComboBox(
-            objectName="baudCombo", editable=True,
-            toolTip="Baud rate (the ST-Link virtual COM port and USB CDC ignore it)")
+            objectName="baudCombo", editable=True, toolTip=BAUD_TIP)
         self.baud_combo.setValidator(QIntValidator(300, 20_000_000, self))
         self.baud_combo.addItems([str(rate) for rate in BAUD_RATES])
         self.baud_combo.setCurrentText(str(DEFAULT_BAUDRATE))
-        self.scene_combo = QComboBox(objectName="sceneCombo",
-                                     toolTip="What the emulated cameras look at")
+        self.scene_combo = QComboBox(objectName="sceneCombo", toolTip=SCENE_TIP)
         self.scene_combo.addItems(SCENES)
         self.scene_combo.setCurrentText(DEMO_SCENE)
         self.timing_combo = QComboBox(
-            objectName="timingCombo",
-            toolTip="paper: the real sensor's 4.7 frames/s; fast: as fast as possible")
+            objectName="timingCombo", toolTip=TIMING_TIP)
         self.timing_combo.addItems(TIMINGS)
         self.timing_combo.setCurrentText(DEFAULT_TIMING)
         self.auto_reconnect_check = QCheckBox(
@@ -128,6 +138,7 @@ class ConnectionPanel(QWidget):
         info_row = QHBoxLayout()
         outer.addLayout(info_row)
         info_row.addWidget(self.state_label, stretch=1)
+        info_row.addWidget(self.offer_button)
         info_row.addWidget(self.device_label, stretch=1)
 
         self.refresh_button.clicked.connect(self.refresh_ports)
@@ -140,7 +151,9 @@ class ConnectionPanel(QWidget):
     # -- ports ---------------------------------------------------------------------------------
 
     def refresh_ports(self) -> list[PortInfo]:
-        """Fill the combo again, keeping the current choice when it is still there."""
+        """Fill the combo again, keeping the current choice when it is still there: the
+        built-in emulator, the emulators running on a pty or TCP port, the serial ports, then
+        the ports used recently that are none of those."""
         current = self.target()
         try:
             ports = list_ports()
@@ -150,12 +163,51 @@ class ConnectionPanel(QWidget):
         self.port_combo.blockSignals(True)
         self.port_combo.clear()
         self.port_combo.addItem("Emulator (built-in)", EMULATOR_ITEM)
+        for endpoint in running_emulators():
+            self.port_combo.addItem(endpoint.label, endpoint.url)
         for port in ports:
             star = "★ " if port.likely_platform else ""
             self.port_combo.addItem(f"{star}{port.label()}", port.device)
+        for url in self._recent:
+            if self.port_combo.findData(url) < 0 and not url.startswith("emulator://"):
+                self.port_combo.addItem(f"Recent: {url}", url)
         self.port_combo.blockSignals(False)
         self.set_target(current)
         return ports
+
+    def set_recent(self, urls: list[str]) -> None:
+        """The ports connected to lately, newest first (offered at the end of the list)."""
+        self._recent = list(urls)
+        self.refresh_ports()
+
+    def listed(self) -> list[str]:
+        """The URLs the list offers now (the built-in emulator and the recent ones aside)."""
+        self.refresh_ports()
+        return [str(self.port_combo.itemData(i)) for i in range(self.port_combo.count())
+                if self.port_combo.itemData(i) != EMULATOR_ITEM
+                and not self.port_combo.itemText(i).startswith("Recent: ")]
+
+    def offer(self, url: str | None) -> None:
+        """Offer ``url`` (a device that appeared while the one lost is being looked for) on
+        a button beside the state line; None takes the offer away."""
+        self._offered = url
+        self.offer_button.setVisible(url is not None)
+        if url is not None:
+            self.offer_button.setText(f"Connect to {url}")
+            self.offer_button.setToolTip(
+                f"A device appeared on {url} while the one lost is looked for on its old "
+                "path: connect to it instead")
+
+    @property
+    def offered(self) -> str | None:
+        return self._offered
+
+    def _take_offer(self) -> None:
+        url, self._offered = self._offered, None
+        self.offer_button.setVisible(False)
+        if url is not None:
+            self.set_target(url)
+            self.offer_taken.emit(url, self.baudrate())
 
     def target(self) -> str:
         """The chosen item's data ("emulator" or a device path), or the URL typed in."""
@@ -222,10 +274,23 @@ class ConnectionPanel(QWidget):
         self.baud_combo.setCurrentText(str(baudrate))
 
     def _update_emulator_options(self, *_: object) -> None:
+        """Scene and Timing choose the emulator as it starts, the baud rate the port as it
+        opens: each is off (its tooltip says why) where it can't take effect."""
         emulator = self.target() == EMULATOR_ITEM
-        for widget in (self.scene_combo, self.timing_combo, self.scene_label, self.timing_label):
-            widget.setEnabled(emulator)
-        self.baud_combo.setEnabled(not self.url().startswith(("emulator://", "socket://")))
+        why = ""
+        if self._connected and emulator:
+            why = " (chosen when the emulator starts: Disconnect to change it)"
+        elif not emulator:
+            why = " (the built-in emulator's only)"
+        for widget in (self.scene_label, self.timing_label):
+            widget.setEnabled(emulator and not self._connected)
+        for combo, tip in ((self.scene_combo, SCENE_TIP), (self.timing_combo, TIMING_TIP)):
+            combo.setEnabled(emulator and not self._connected)
+            combo.setToolTip(tip + why)
+        baud_matters = not self.url().startswith(("emulator://", "socket://"))
+        self.baud_combo.setEnabled(baud_matters and not self._connected)
+        self.baud_combo.setToolTip(BAUD_TIP + (" (set when the port opens: Disconnect to "
+                                               "change it)" if self._connected else ""))
 
     # -- state ---------------------------------------------------------------------------------
 
@@ -250,6 +315,7 @@ class ConnectionPanel(QWidget):
             self._update_button()
             for widget in (self.port_combo, self.refresh_button):
                 widget.setEnabled(not connected)
+            self._update_emulator_options()
 
     def set_replay(self, name: str | None, path: str = "") -> None:
         """Show that the recording ``name`` is open (or, with None, the live port box again).
@@ -291,6 +357,7 @@ class ConnectionPanel(QWidget):
             self._connected = True
             self.connect_button.setText("Cancel")
             self.port_combo.setEnabled(False)
+            self._update_emulator_options()
 
     def show_device(self, info: HelloReply | None) -> None:
         self.device_label.setText(describe_device(info))

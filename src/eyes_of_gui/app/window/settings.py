@@ -14,8 +14,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from PySide6.QtCore import QByteArray, QSettings
-from PySide6.QtGui import QAction
+from PySide6.QtCore import QByteArray, QSettings, QSize, Qt
+from PySide6.QtGui import QAction, QGuiApplication, QScreen
 
 from eyes_of_gui.app.plots.live_plots import DEFAULT_WINDOW_S, LivePlots
 from eyes_of_gui.app.settings_file import MARKER_KEY
@@ -28,10 +28,14 @@ from eyes_of_gui.sim.config import DEFAULT_TIMING
 
 SETTINGS_VERSION = 1
 DEFAULT_SIZE = (1280, 800)
+FRAME_ALLOWANCE = (16, 48)
+"""What a window manager's frame and title bar may add to a window (px), before it shows."""
 GEOMETRY_KEY = "window/geometry"
 STATE_KEY = "window/state"
 URL_KEY = "connection/url"
 BAUDRATE_KEY = "connection/baudrate"
+RECENT_KEY = "connection/recent"
+RECENT_PORTS = 8
 THEME_KEY = "view/theme"
 AUTO_RECONNECT_KEY = "connection/auto_reconnect"
 
@@ -59,6 +63,16 @@ class Remembered(Protocol):
     def restoreState(self, state: QByteArray, version: int = 0) -> bool: ...  # noqa: N802
 
     def resize(self, width: int, height: int) -> None: ...
+
+    def move(self, x: int, y: int) -> None: ...
+
+    def screen(self) -> QScreen: ...
+
+    def minimumSizeHint(self) -> QSize: ...  # noqa: N802
+
+    def windowState(self) -> Qt.WindowState: ...  # noqa: N802
+
+    def setWindowState(self, state: Qt.WindowState) -> None: ...  # noqa: N802
 
 
 @dataclass(frozen=True)
@@ -119,15 +133,41 @@ def restore(window: Remembered, settings: QSettings, overrides: Mapping[str, Any
     if isinstance(geometry, QByteArray | bytes):
         window.restoreGeometry(QByteArray(geometry))
     else:
-        window.resize(*DEFAULT_SIZE)
+        fit_first_launch(window)
     state = settings.value(STATE_KEY)
     restored = isinstance(state, QByteArray | bytes) and window.restoreState(
         QByteArray(state), SETTINGS_VERSION
     )
+    window.connection.set_recent(recent_ports(settings))
     for setting in SETTINGS:
         override = overrides.get(setting.key)
         setting.show(window, value(settings, setting) if override is None else override)
     return bool(restored)
+
+
+def fit_first_launch(window: Remembered) -> None:
+    """The first launch's size: ``DEFAULT_SIZE`` where it fits whole, frame and title bar
+    included, on the screen the window opens on (its available geometry: without panels and
+    docks); otherwise maximised, so nothing (the readout, Disconnect, the status bar) is off
+    the screen of a 1024x600 or 1280x800 laptop."""
+    screen = window.screen() or QGuiApplication.primaryScreen()
+    width, height = DEFAULT_SIZE
+    if screen is None:
+        window.resize(width, height)
+        return
+    room = screen.availableGeometry()
+    least = window.minimumSizeHint()
+    fits = (width + FRAME_ALLOWANCE[0] <= room.width()
+            and height + FRAME_ALLOWANCE[1] <= room.height())
+    if fits or least.width() > room.width() or least.height() > room.height():
+        # (A screen smaller than the window's minimum can't show it whole either way.)
+        window.resize(width, height)
+        window.move(room.left() + max(room.width() - width - FRAME_ALLOWANCE[0], 0) // 2,
+                    room.top() + max(room.height() - height - FRAME_ALLOWANCE[1], 0) // 2)
+        return
+    window.resize(min(width, room.width() - FRAME_ALLOWANCE[0]),
+                  min(height, room.height() - FRAME_ALLOWANCE[1]))
+    window.setWindowState(window.windowState() | Qt.WindowState.WindowMaximized)
 
 
 def store(window: Remembered, settings: QSettings) -> None:
@@ -141,6 +181,19 @@ def store(window: Remembered, settings: QSettings) -> None:
     settings.sync()
 
 
-def remember_connection(settings: QSettings, url: str, baudrate: int) -> None:
+def remember_connection(settings: QSettings, url: str, baudrate: int) -> list[str]:
+    """Keep the connection made; returns the recent ports, newest first."""
     settings.setValue(URL_KEY, url)
     settings.setValue(BAUDRATE_KEY, baudrate)
+    ports = [url, *(u for u in recent_ports(settings) if u != url)][:RECENT_PORTS]
+    settings.setValue(RECENT_KEY, ports)
+    return ports
+
+
+def recent_ports(settings: QSettings) -> list[str]:
+    """The ports connected to lately, newest first (an unusable value: none)."""
+    saved = settings.value(RECENT_KEY, [])
+    if isinstance(saved, str):
+        saved = [saved]
+    return [u for u in saved if isinstance(u, str) and u][:RECENT_PORTS] if isinstance(
+        saved, list) else []

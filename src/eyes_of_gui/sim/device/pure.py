@@ -202,13 +202,14 @@ class TrackingGains(ctypes.Structure):
 
     _fields_ = tuple((name, _I64) for name in (
         "alpha_permille", "beta_permille", "lead_us", "renew_permille", "roll_permille",
-        "fov_cdeg", "width"))
+        "fov_cdeg", "width", "pitch_limit_cdeg", "yaw_limit_cdeg"))
 
     def __init__(self, *, alpha_permille: int = 1000, beta_permille: int = 950,
                  lead_us: int = 75_000, renew_permille: int = 750, roll_permille: int = 100,
-                 fov_cdeg: int = 10_000, width: int = 18) -> None:
+                 fov_cdeg: int = 10_000, width: int = 18, pitch_limit_cdeg: int = 12_000,
+                 yaw_limit_cdeg: int = 18_000) -> None:
         super().__init__(alpha_permille, beta_permille, lead_us, renew_permille, roll_permille,
-                         fov_cdeg, width)
+                         fov_cdeg, width, pitch_limit_cdeg, yaw_limit_cdeg)
 
 
 class FrameMeasurement(ctypes.Structure):
@@ -222,10 +223,20 @@ class FrameMeasurement(ctypes.Structure):
 
 
 class AxisFilter(ctypes.Structure):
-    """``eyes_axis_filter``: one axis's bearing (cdeg) and rate (cdeg/s) at ``t_us``."""
+    """``eyes_axis_filter``: one axis's bearing (cdeg), rate (cdeg/s) and, fed by the moving
+    region, acceleration (cdeg/s^2) at ``t_us``."""
 
     _fields_ = (("bearing_cdeg", _I64), ("rate_cdeg_s", _I64), ("t_us", _I64),
-                ("pending_cdeg_s", _I64), ("residual_cdeg", _I64), ("ready", ctypes.c_uint8))
+                ("pending_cdeg_s", _I64), ("residual_cdeg", _I64), ("accel_cdeg_s2", _I64),
+                ("ready", ctypes.c_uint8))
+
+
+class TargetFix(ctypes.Structure):
+    """``eyes_target_fix``: the moving region's bearing at ``t_us`` (the middle of two
+    exposures), or none (``valid`` 0)."""
+
+    _fields_ = (("valid", ctypes.c_uint8), ("t_us", _I64), ("yaw_cdeg", _I64),
+                ("pitch_cdeg", _I64), ("weight_q8", _I64))
 
 
 class _Predictive(ctypes.Structure):
@@ -234,7 +245,7 @@ class _Predictive(ctypes.Structure):
                 ("invalid_frames", ctypes.c_uint32), ("has_position", ctypes.c_uint8),
                 ("position_dx_q", _I64), ("position_dy_q", _I64), ("motion_dx_q", _I64),
                 ("motion_dy_q", _I64), ("has_next_offsets", ctypes.c_uint8),
-                ("next_dx_q", _I64), ("next_dy_q", _I64))
+                ("next_dx_q", _I64), ("next_dy_q", _I64), ("restart", ctypes.c_uint8))
 
 
 _P = ctypes.POINTER
@@ -243,6 +254,8 @@ _TRACKING_SIGNATURES = {
     "eyes_predictive_measure": (ctypes.c_int, (_P(_Predictive), _P(FrameMeasurement),
                                                _P(TrackingGains))),
     "eyes_predictive_rebase": (None, (_P(_Predictive), _P(FrameMeasurement))),
+    "eyes_predictive_observe": (None, (_P(_Predictive), _P(TargetFix), _P(FrameMeasurement),
+                                       _P(TrackingGains))),
     "eyes_predictive_shift": (None, (_P(_Predictive), _P(ctypes.c_int), _P(ctypes.c_int))),
     "eyes_predictive_setpoints": (ctypes.c_int, (_P(_Predictive), _I64, _P(TrackingGains),
                                                  _P(_I64), _P(_I64), _P(ctypes.c_int),
@@ -290,6 +303,10 @@ class PredictiveLaw:
 
     def rebase(self, frame: FrameMeasurement) -> None:
         self._lib.eyes_predictive_rebase(self._law, frame)
+
+    def observe(self, fix: TargetFix, frame: FrameMeasurement, gains: TrackingGains) -> None:
+        """One frame with TRACK_TARGET 1: the moving region's fix (or none) for ``frame``."""
+        self._lib.eyes_predictive_observe(self._law, fix, frame, gains)
 
     def shift(self) -> tuple[int, int]:
         kx, ky = ctypes.c_int(), ctypes.c_int()
