@@ -180,7 +180,8 @@ def _make_editor(entry: ParamEntry) -> QSpinBox | QCheckBox | QComboBox:
             combo.addItem(f"{value}: {name}" if name else str(value), value)
         return combo
     spin = _SpinBox(minimum=entry.minimum, maximum=entry.maximum)
-    spin.setAlignment(Qt.AlignmentFlag.AlignRight)
+    # Left: where a narrow dock clips the editor on its right, the value still shows.
+    spin.setAlignment(Qt.AlignmentFlag.AlignLeft)
     if entry.unit_text:
         spin.setSuffix(f" {entry.unit_text}")
     return spin
