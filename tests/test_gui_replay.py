@@ -14,14 +14,12 @@ from eyes_of_gui.app.model.telemetry import TelemetryStore
 from eyes_of_gui.app.record_replay import export_control
 from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
-from eyes_of_gui.protocol.link import Link
-from eyes_of_gui.protocol.messages import FlowReport, SetReference, Start, StereoFrame
-from eyes_of_gui.protocol.transports import open_transport
-from eyes_of_gui.recording import Recorder, RecordingTransport
+from eyes_of_gui.protocol.messages import FlowReport, Start, StereoFrame
 from eyes_of_gui.recording.export_csv import export_csv, read_csv_table
 from eyes_of_gui.recording.export_npz import load_npz
 from eyes_of_gui.recording.urlhandler.protocol_replay import replay_url
 from folder_snapshot import snapshot
+from recorded_session import record_session
 
 EMULATOR = "emulator://?seed=5&timing=fast&fps=60&scene=walker"
 REPORTS = 40
@@ -43,17 +41,7 @@ def recorded(tmp_path_factory):
             if reports[0] >= REPORTS:
                 done.set()
 
-    tap = RecordingTransport(open_transport(EMULATOR))
-    recorder = Recorder(tap)
-    recorder.start(path, port=EMULATOR)
-    link = Link(tap, on_message=collect)
-    try:
-        recorder.note_handshake(link.open())
-        assert link.request(SetReference()).ok
-        assert done.wait(30)
-    finally:
-        link.close()
-        recorder.stop()
+    record_session(path, EMULATOR, collect, done)
     return path, frames
 
 

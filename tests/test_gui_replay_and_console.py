@@ -21,10 +21,9 @@ from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.session.message_log import MessageLog
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol import framing
-from eyes_of_gui.protocol.link import Link
-from eyes_of_gui.protocol.messages import Attitude, FlowReport, Move, SetReference
-from eyes_of_gui.protocol.transports import open_transport
-from eyes_of_gui.recording import Recorder, RecordingReader, RecordingTransport
+from eyes_of_gui.protocol.messages import Attitude, FlowReport, Move
+from eyes_of_gui.recording import RecordingReader
+from recorded_session import record_session
 
 EMULATOR = "emulator://?seed=7&timing=fast&fps=60&scene=walker"
 FLOWING = "emulator://?seed=8&timing=fast&fps=60&mode=flow&scene=walker"
@@ -45,17 +44,7 @@ def recording(tmp_path_factory):
             if reports[0] >= REPORTS:
                 done.set()
 
-    tap = RecordingTransport(open_transport(EMULATOR))
-    recorder = Recorder(tap)
-    recorder.start(path, port=EMULATOR)
-    link = Link(tap, on_message=collect)
-    try:
-        recorder.note_handshake(link.open())
-        assert link.request(SetReference()).ok
-        assert done.wait(30)
-    finally:
-        link.close()
-        recorder.stop()
+    record_session(path, EMULATOR, collect, done)
     return path
 
 

@@ -18,11 +18,9 @@ from eyes_of_gui.app.model.telemetry import DeviceClock
 from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.views.readout import FIELD_GROUPS, NO_VALUE, format_px
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
-from eyes_of_gui.protocol.link import Link
-from eyes_of_gui.protocol.messages import FlowReport, SetReference, StatusFlags, StereoFrame
-from eyes_of_gui.protocol.transports import open_transport
-from eyes_of_gui.recording import Recorder, RecordingTransport
+from eyes_of_gui.protocol.messages import FlowReport, StatusFlags, StereoFrame
 from eyes_of_gui.sim.device import binding as firmware
+from recorded_session import record_session
 
 FLOWING = "emulator://?seed=21&timing=fast&fps=60&mode=flow&scene=walker"
 IDLE = "emulator://?seed=22&timing=fast&fps=60&mode=idle&scene=lab"
@@ -210,18 +208,7 @@ def flowing_recording(tmp_path_factory):
             if len(flows) >= 300:
                 done.set()
 
-    tap = RecordingTransport(open_transport(FLOWING))
-    recorder = Recorder(tap)
-    recorder.start(path, port=FLOWING)
-    link = Link(tap, on_message=collect)
-    try:
-        recorder.note_handshake(link.open())
-        assert link.request(SetReference()).ok
-        assert done.wait(30)
-        assert link.stats.decoder.seq_gaps == 0
-    finally:
-        link.close()
-        recorder.stop()
+    assert record_session(path, FLOWING, collect, done).decoder.seq_gaps == 0
     return path, flows
 
 
