@@ -26,36 +26,22 @@ from eyes_of_gui.app.theme import STATE_COLOURS
 from eyes_of_gui.app.views.controls import NO_COMMAND
 from eyes_of_gui.app.views.frame_view import FrameView
 from eyes_of_gui.app.views.readout import NO_VALUE
-from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.window.main_window import MainWindow
+from gui_window import connect_to, open_window
 
 FLOWING = "emulator://?seed=31&timing=fast&fps=60&mode=flow&scene=walker"
 IDLE = "emulator://?seed=32&timing=fast&fps=60&mode=idle&scene=lab"
 WAIT_MS = 10_000
 
 
-def _window(qtbot, settings) -> MainWindow:
-    window = MainWindow(WindowOptions(demo=False), settings=settings)
-    qtbot.addWidget(window)
-    window.show()
-    qtbot.waitExposed(window)
-    return window
-
-
-def _connect(qtbot, window: MainWindow, url: str) -> None:
-    """Type ``url`` into the port box and click Connect."""
-    window.connection.port_combo.setEditText(url)
-    with qtbot.waitSignal(window.bridge.connected, timeout=WAIT_MS):
-        window.connection.connect_button.click()
-
-
 def _reconnect(qtbot, window: MainWindow, url: str) -> None:
     window.connection.connect_button.click()  # Disconnect
-    _connect(qtbot, window, url)
+    connect_to(qtbot, window, url)
 
 
 @pytest.fixture
 def window(qtbot, settings):
-    window = _window(qtbot, settings)
+    window = open_window(qtbot, settings)
     yield window
     window.close()
 
@@ -64,7 +50,7 @@ def test_a_port_where_nothing_answers_is_no_device_and_its_controls_are_off(qtbo
     """Item 4: /dev/ttyS0 or a pty nobody answers on."""
     master, slave = os.openpty()
     try:
-        _connect(qtbot, window, os.ttyname(slave))
+        connect_to(qtbot, window, os.ttyname(slave))
         assert "no device answers" in window.connection.state_label.text()
         assert window.connection_indicator.text() == "● no device answers"
         assert STATE_COLOURS["warn"] in window.connection_indicator.styleSheet()
@@ -84,7 +70,7 @@ def test_a_port_where_nothing_answers_is_no_device_and_its_controls_are_off(qtbo
 def test_a_new_connection_starts_with_no_curve_outcome_or_line_of_the_one_before(
         qtbot, window):
     """Item 5: plots, the tracking line, the handshake line."""
-    _connect(qtbot, window, FLOWING)
+    connect_to(qtbot, window, FLOWING)
     qtbot.waitUntil(lambda: len(window.plots.flow) > 0, timeout=WAIT_MS)
     window.controls.tracking_button.click()
     qtbot.waitUntil(lambda: "ACK" in window.controls.command_status_label.text(),
@@ -93,7 +79,7 @@ def test_a_new_connection_starts_with_no_curve_outcome_or_line_of_the_one_before
 
     window.connection.connect_button.click()  # Disconnect
     assert window.connection.device_label.text() == ""
-    _connect(qtbot, window, IDLE)
+    connect_to(qtbot, window, IDLE)
     assert len(window.plots.flow) == 0
     assert window.controls.command_status_label.text() == NO_COMMAND
     assert not window.controls.tracking_button.isChecked()
@@ -108,7 +94,7 @@ def test_a_new_connection_starts_with_no_curve_outcome_or_line_of_the_one_before
 
 def test_frames_say_they_are_stale_after_stop_and_disconnect(qtbot, window):
     """Item 5: the frame views, and the box whose mode still updates after Stop."""
-    _connect(qtbot, window, FLOWING)
+    connect_to(qtbot, window, FLOWING)
     qtbot.waitUntil(lambda: window.left_view.pixels is not None, timeout=WAIT_MS)
     assert window.left_view.stale_since is None
     assert not window.left_view.stale_text.isVisible()
@@ -138,7 +124,7 @@ def _bottom_colours(button) -> set[str]:
 
 def test_a_refused_command_underlines_its_button_in_red_in_the_pixels(qtbot, window):
     """Item 6: Start flow on a stopped device is refused (NAK)."""
-    _connect(qtbot, window, IDLE)
+    connect_to(qtbot, window, IDLE)
     button = window.controls.reference_button
     assert STATE_COLOURS["error"] not in _bottom_colours(button)
     button.click()
@@ -166,7 +152,7 @@ def test_scene_and_timing_are_off_while_connected_and_say_why(qtbot, window):
 
 def test_about_names_the_protocol_the_connected_device_speaks(qtbot, window):
     """Item 8: a 1.0 device is not said to speak 1.1."""
-    _connect(qtbot, window, IDLE + "&protocol=1.0")
+    connect_to(qtbot, window, IDLE + "&protocol=1.0")
     text = window.help.about_text()
     assert "Protocol: 1.0 (the device's; the app speaks 1.1)" in text, text
     window.disconnect_link()
@@ -192,7 +178,7 @@ def test_a_paused_device_latency_recovers_at_once(qtbot, window, tmp_path):
     try:
         assert server.stdout is not None
         path = server.stdout.readline().strip()
-        _connect(qtbot, window, path)
+        connect_to(qtbot, window, path)
         qtbot.waitUntil(lambda: window.readout.text("latencyLabel") != NO_VALUE,
                         timeout=WAIT_MS)
         server.send_signal(signal.SIGSTOP)

@@ -20,16 +20,9 @@ from eyes_of_gui.app.theme import STATE_COLOURS
 from eyes_of_gui.app.window import settings as window_settings
 from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
 from eyes_of_gui.protocol.messages import ParamId
+from gui_window import open_window
 
 WAIT_MS = 10_000
-
-
-def _window(qtbot, settings) -> MainWindow:
-    window = MainWindow(WindowOptions(demo=False), settings=settings)
-    qtbot.addWidget(window)
-    window.show()
-    qtbot.waitExposed(window)
-    return window
 
 
 def _serve(*options: str) -> subprocess.Popen:
@@ -59,7 +52,7 @@ def test_running_emulators_on_a_pty_and_on_tcp_are_in_the_port_list(qtbot, setti
     try:
         assert pty_server.stdout is not None
         path = pty_server.stdout.readline().strip()
-        window = _window(qtbot, settings)
+        window = open_window(qtbot, settings)
         qtbot.waitUntil(lambda: window.connection.refresh_ports() is not None
                         and path in _items(window)
                         and f"socket://127.0.0.1:{port}" in _items(window), timeout=WAIT_MS)
@@ -79,7 +72,7 @@ def test_running_emulators_on_a_pty_and_on_tcp_are_in_the_port_list(qtbot, setti
 def test_recent_ports_are_offered_in_the_list(qtbot, settings):
     """Item 13."""
     settings.setValue(window_settings.RECENT_KEY, ["socket://127.0.0.1:9", "/dev/ttyUSB7"])
-    window = _window(qtbot, settings)
+    window = open_window(qtbot, settings)
     items = _items(window)
     assert items["socket://127.0.0.1:9"] == "Recent: socket://127.0.0.1:9"
     assert items["/dev/ttyUSB7"] == "Recent: /dev/ttyUSB7"
@@ -98,7 +91,7 @@ def test_a_device_back_on_another_path_is_offered(qtbot, settings):
     try:
         assert first_server.stdout is not None
         first = first_server.stdout.readline().strip()
-        window = _window(qtbot, settings)
+        window = open_window(qtbot, settings)
         window.connection.set_target(first)
         with qtbot.waitSignal(window.bridge.connected, timeout=WAIT_MS):
             window.connection.connect_button.click()

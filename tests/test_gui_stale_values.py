@@ -17,9 +17,10 @@ import eyes_of_gui.sim  # noqa: F401  (registers emulator://)
 from eyes_of_gui.app.model.telemetry import DeviceClock
 from eyes_of_gui.app.session.bridge import LinkState
 from eyes_of_gui.app.views.readout import FIELD_GROUPS, NO_VALUE, format_px
-from eyes_of_gui.app.window.main_window import MainWindow, WindowOptions
+from eyes_of_gui.app.window.main_window import MainWindow
 from eyes_of_gui.protocol.messages import FlowReport, StatusFlags, StereoFrame
 from eyes_of_gui.sim.device import binding as firmware
+from gui_window import connect_to, open_window
 from recorded_session import record_session
 
 FLOWING = "emulator://?seed=21&timing=fast&fps=60&mode=flow&scene=walker"
@@ -29,21 +30,6 @@ SINCE = re.compile(r" — stale since \d\d:\d\d:\d\d$")
 PART_SINCE = re.compile(r" — frame→screen stale since \d\d:\d\d:\d\d$")
 FLOW_FIELDS = FIELD_GROUPS["flow"]
 GROUPED = tuple(name for names in FIELD_GROUPS.values() for name in names)
-
-
-def _window(qtbot, settings) -> MainWindow:
-    window = MainWindow(WindowOptions(demo=False), settings=settings)
-    qtbot.addWidget(window)
-    window.show()
-    qtbot.waitExposed(window)
-    return window
-
-
-def _connect(qtbot, window: MainWindow, url: str) -> None:
-    """Type ``url`` into the port box and click Connect."""
-    window.connection.port_combo.setEditText(url)
-    with qtbot.waitSignal(window.bridge.connected, timeout=WAIT_MS):
-        window.connection.connect_button.click()
 
 
 def _shows_values(qtbot, window: MainWindow, names) -> None:
@@ -62,8 +48,8 @@ def _after_figures(qtbot, window: MainWindow, updates: int = 2) -> None:
 
 
 def test_stop_greys_the_numbers_of_frames_and_flow_and_start_brings_them_back(qtbot, settings):
-    window = _window(qtbot, settings)
-    _connect(qtbot, window, FLOWING)
+    window = open_window(qtbot, settings)
+    connect_to(qtbot, window, FLOWING)
     _shows_values(qtbot, window, (*FLOW_FIELDS, "leftSqualLabel", "latencyLabel"))
     assert not any(window.readout.is_stale(n) for n in GROUPED)
 
@@ -92,8 +78,8 @@ def test_stop_greys_the_numbers_of_frames_and_flow_and_start_brings_them_back(qt
 
 
 def test_disconnect_greys_every_value_at_once_and_none_is_current_again(qtbot, settings):
-    window = _window(qtbot, settings)
-    _connect(qtbot, window, FLOWING)
+    window = open_window(qtbot, settings)
+    connect_to(qtbot, window, FLOWING)
     _shows_values(qtbot, window, GROUPED)
 
     window.connection.connect_button.click()  # "Disconnect"
@@ -115,11 +101,11 @@ def test_disconnect_greys_every_value_at_once_and_none_is_current_again(qtbot, s
 def test_another_device_shows_nothing_of_the_one_before(qtbot, settings):
     """Connected to a flowing emulator, then to an idle one: no flow, frame or latency of the
     first stays (the idle one sends none), and its mode and link are its own."""
-    window = _window(qtbot, settings)
-    _connect(qtbot, window, FLOWING)
+    window = open_window(qtbot, settings)
+    connect_to(qtbot, window, FLOWING)
     _shows_values(qtbot, window, GROUPED)
     window.connection.connect_button.click()  # "Disconnect"
-    _connect(qtbot, window, IDLE)
+    connect_to(qtbot, window, IDLE)
     qtbot.waitUntil(lambda: window.readout.text("modeLabel") == "IDLE", timeout=WAIT_MS)
     _after_figures(qtbot, window)
     for name in (*FLOW_FIELDS, *FIELD_GROUPS["frame"]):
@@ -134,10 +120,10 @@ def test_another_device_shows_nothing_of_the_one_before(qtbot, settings):
 def test_after_an_auto_reconnect_the_latency_is_the_new_boots(qtbot, settings):
     """The emulator is unplugged after 4 s and boots again, its clock from zero: the latency
     shown for its frames is a frame's, not the 4 s the old clock alignment would add."""
-    window = _window(qtbot, settings)
+    window = open_window(qtbot, settings)
     url = ("emulator://?seed=23&timing=fast&fps=5&mode=flow&scene=walker"
            "&unplug_after=4&replug_after=0.3")
-    _connect(qtbot, window, url)
+    connect_to(qtbot, window, url)
     qtbot.waitUntil(lambda: window.display.metrics.frames_shown >= 5, timeout=WAIT_MS)
     assert _latency_ms(window) < 1000
     with qtbot.waitSignal(window.bridge.lost, timeout=WAIT_MS):
@@ -156,9 +142,9 @@ def test_after_an_auto_reconnect_the_latency_is_the_new_boots(qtbot, settings):
 def test_a_stranger_after_an_auto_reconnect_gets_a_clean_window(qtbot, settings, monkeypatch):
     """Another device answers where the lost one was: the readout, the frames and the plots
     start empty, as for a new connection."""
-    window = _window(qtbot, settings)
+    window = open_window(qtbot, settings)
     url = "emulator://?seed=24&timing=fast&fps=60&mode=flow&scene=walker&unplug_after=1.5"
-    _connect(qtbot, window, url + "&replug_after=0.3")
+    connect_to(qtbot, window, url + "&replug_after=0.3")
     _shows_values(qtbot, window, FLOW_FIELDS)
     qtbot.waitUntil(lambda: len(window.plots.flow) > 0, timeout=WAIT_MS)
     monkeypatch.setattr(firmware, "FIRMWARE_VERSION", "eyes-of-emulator 9.9")
@@ -213,7 +199,7 @@ def flowing_recording(tmp_path_factory):
 
 
 def _replaying(qtbot, settings, path) -> MainWindow:
-    window = _window(qtbot, settings)
+    window = open_window(qtbot, settings)
     assert window.replay.open(path)
     qtbot.waitUntil(lambda: window.bridge.state is LinkState.REPLAYING, timeout=WAIT_MS)
     qtbot.waitUntil(lambda: window.replay.index is not None, timeout=WAIT_MS)
